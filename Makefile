@@ -1,0 +1,45 @@
+# Every target sets itself up: a virtual environment in .venv with the package
+# installed in editable mode plus the dev/derive extras.
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+JOBS   ?= 2
+
+.PHONY: help venv derive check-generated test demo bench lint clean
+
+help:
+	@echo "make demo            run the main job on small defaults (figures + summary in demo-out/)"
+	@echo "make test            run the test suite"
+	@echo "make derive          regenerate generated/ from derive/ (SymPy)"
+	@echo "make check-generated fail with a diff if generated/ is stale"
+	@echo "make bench           print the flight-engine benchmark table"
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e ".[dev]"
+	touch $(STAMP)
+
+venv: $(STAMP)
+
+derive: $(STAMP)
+	$(PY) -m derive --out generated
+
+check-generated: $(STAMP)
+	$(PY) -m derive --check generated
+
+test: $(STAMP)
+	$(PY) -m pytest -q -n $(JOBS) --dist loadfile
+
+demo: $(STAMP)
+	$(PY) scripts/demo.py --out demo-out
+
+bench: $(STAMP)
+	$(PY) scripts/bench.py
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check moth derive tests scripts
+
+clean:
+	rm -rf $(VENV) demo-out build *.egg-info
