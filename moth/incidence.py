@@ -1,0 +1,148 @@
+"""Incidence tests: does the proportion of yes (flew, rolled) differ by group?
+
+The paper compared flight incidence, 7 of 40 restricted trials against 18 of
+37 sham trials, by a chi-squared test without continuity correction:
+chi2(1, N = 77) = 8.5053, P = 0.003541 ("Moth free flight: incidence of
+flight"). :func:`incidence` reproduces that and optionally adds Fisher's exact
+test.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["IncidenceResult", "incidence", "parse_count"]
+
+
+@dataclass(frozen=True)
+class IncidenceResult:
+    """Result of :func:`incidence`.
+
+    Attributes
+    ----------
+    chi2 : float
+        Pearson's chi-squared statistic.
+    df : int
+        Degrees of freedom, ``groups - 1``.
+    n : int
+        Total trials, N.
+    p : float
+        P value of the chi-squared test.
+    yates : bool
+        Whether Yates' continuity correction was applied (2 x 2 only).
+    fisher_p : float or None
+        Two-sided Fisher's exact P (2 x 2 only), if asked for.
+    table : ndarray, shape (groups, 2)
+        Counts, columns yes / no.
+    """
+
+    chi2: float
+    df: int
+    n: int
+    p: float
+    yates: bool
+    fisher_p: float | None
+    table: np.ndarray
+
+    def as_dict(self) -> dict:
+        """Plain-Python form (JSON-ready)."""
+        return {
+            "chi2": self.chi2,
+            "df": self.df,
+            "n": self.n,
+            "p": self.p,
+            "yates": self.yates,
+            "fisher_p": self.fisher_p,
+            "yes": [int(v) for v in self.table[:, 0]],
+            "total": [int(v) for v in self.table.sum(axis=1)],
+        }
+
+    def __str__(self) -> str:
+        s = f"chi2({self.df}, N={self.n}) = {self.chi2:.4f}, P = {self.p:.4g}"
+        if self.yates:
+            s += " (Yates)"
+        if self.fisher_p is not None:
+            s += f"; Fisher's exact P = {self.fisher_p:.4g}"
+        return s
+
+
+def parse_count(text: str) -> tuple[int, int]:
+    """Parse ``"7/40"`` into ``(7, 40)``; ValueError on anything else."""
+    parts = str(text).split("/")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        return int(parts[0]), int(parts[1])
+    except ValueError:
+        raise ValueError(f"count {text!r} is not of the form YES/TOTAL, e.g. 7/40") from None
+
+
+def incidence(counts, yates: bool = False, fisher: bool = False) -> IncidenceResult:
+    """Chi-squared test of equal incidence across groups.
+
+    Parameters
+    ----------
+    counts : sequence of (int, int)
+        ``(yes, total)`` per group, e.g. ``[(7, 40), (18, 37)]``.
+    yates : bool
+        Apply Yates' continuity correction (2 x 2 only). Default False, as in
+        the paper.
+    fisher : bool
+        Also compute Fisher's exact test (2 x 2 only).
+
+    Returns
+    -------
+    IncidenceResult
+
+    Raises
+    ------
+    ValueError
+        Fewer than two groups, counts that are not integers with
+        ``0 <= yes <= total``, an empty group, or a column of zeros (every
+        trial yes, or none: the test is undefined).
+
+    Notes
+    -----
+    Pearson's test on the groups x (yes, no) contingency table via
+    :func:`scipy.stats.chi2_contingency`; Fisher's test via
+    :func:`scipy.stats.fisher_exact` (two-sided).
+
+    Warnings
+    --------
+    Each trial must be independent. Repeated trials of the same moth, or
+    several scorers rating the same clip, are not: the chi-squared P is then
+    too small. With expected counts under 5 prefer Fisher's exact P.
+    """
+    from scipy.stats import chi2_contingency, fisher_exact
+
+    rows = []
+    for item in counts:
+        try:
+            yes, total = item
+        except (TypeError, ValueError):
+            raise ValueError(f"count {item!r} is not a (yes, total) pair") from None
+        if int(yes) != yes or int(total) != total or not 0 <= yes <= total or total == 0:
+            raise ValueError(f"count {yes}/{total}: need integers with 0 <= yes <= total, total > 0")
+        rows.append((int(yes), int(total) - int(yes)))
+    if len(rows) < 2:
+        raise ValueError(f"need at least two groups, got {len(rows)}")
+    table = np.array(rows, dtype=np.int64)
+    if (table.sum(axis=0) == 0).any():
+        raise ValueError("every trial has the same outcome; the chi-squared test is undefined")
+    chi2, p, df, _ = chi2_contingency(table, correction=yates)
+    fisher_p = None
+    if fisher:
+        if table.shape != (2, 2):
+            raise ValueError("Fisher's exact test needs exactly two groups")
+        fisher_p = float(fisher_exact(table, alternative="two-sided")[1])
+    return IncidenceResult(
+        chi2=float(chi2),
+        df=int(df),
+        n=int(table.sum()),
+        p=float(p),
+        yates=bool(yates and df == 1),
+        fisher_p=fisher_p,
+        table=table,
+    )
