@@ -16,6 +16,11 @@ __all__ = ["main", "COMMANDS"]
 #: Subcommand modules, in the order ``moth --help`` lists them.
 COMMANDS = [
     "moth.commands.derive",
+    "moth.commands.tracks",
+    "moth.commands.incidence",
+    "moth.commands.stiffness",
+    "moth.commands.blind",
+    "moth.commands.unblind",
 ]
 
 
