@@ -16,6 +16,7 @@ __all__ = ["main", "COMMANDS"]
 #: Subcommand modules, in the order ``moth --help`` lists them.
 COMMANDS = [
     "moth.commands.derive",
+    "moth.commands.modes",
     "moth.commands.tracks",
     "moth.commands.incidence",
     "moth.commands.stiffness",

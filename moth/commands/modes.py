@@ -1,0 +1,58 @@
+"""Modal analysis at the paper's hovering pose (appendix, eqs. A.34–A.37).
+
+Linearises the two-body model about x = y = 0, θ = π/4, φ = 5π/4 at rest,
+solves the undamped eigenproblem K v = ω² M v and prints the project's lowest
+nonzero undamped frequency next to the paper's 1.99 Hz, with the damped poles,
+the matrices, every assumption and a sensitivity table (κ, abdomen size,
+inertia formula, hover thrust). Frequencies are signed: a negative value is
+an unstable mode (ω² < 0), printed as "…i (unstable)".
+"""
+
+from __future__ import annotations
+
+import math
+
+NAME = "modes"
+HELP = "modal analysis: undamped frequencies at the paper's pose vs the paper's 1.99 Hz"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--theta", type=float, default=math.pi / 4,
+                        help="head-thorax angle from +x [rad] (default pi/4)")
+    parser.add_argument("--phi", type=float, default=5 * math.pi / 4,
+                        help="abdomen angle from +x [rad] (default 5pi/4)")
+    parser.add_argument("--treatment", default="fa", help="fa, fs, ua or us (default fa)")
+    parser.add_argument("--abdomen", default="regular", help="regular or reduced (default regular)")
+    parser.add_argument("--inertia", default="spheroid",
+                        help="moment of inertia: spheroid (default, (a^2+b^2)/5 M) or paper "
+                             "(A.27 as printed)")
+    parser.add_argument("--thrust", action="store_true",
+                        help="add a body-fixed hover thrust F = (m1+m2) g, vertical at the pose")
+    parser.add_argument("--consistent-k", action="store_true",
+                        help="add the (dM/dq . qdd0) term to K (linearise about the falling "
+                             "trajectory) instead of the recipe's K = -df/dq")
+    parser.add_argument("--json", action="store_true", help="print one JSON object (the report)")
+    parser.add_argument("--plot", metavar="DIR", default=None,
+                        help="write modes.png, poles.png and bode.png into DIR")
+
+
+def run(args) -> int:
+    import json
+
+    from moth import modal
+    from moth.model import params
+
+    p = params(args.treatment, args.abdomen, inertia_formula=args.inertia)
+    k_conv = "consistent" if args.consistent_k else "partial"
+    rep = modal.report(p, args.theta, args.phi, thrust=args.thrust, k_convention=k_conv)
+    if args.plot:
+        lm = modal.linear_model(p, args.theta, args.phi, args.thrust, k_conv)
+        paths = modal.write_figures(lm, args.plot)
+        rep["figures"] = [str(x) for x in paths]
+    if args.json:
+        print(json.dumps(rep, allow_nan=False))
+    else:
+        print(modal.format_report(rep), end="")
+        for path in rep.get("figures", []):
+            print(f"wrote {path}")
+    return 0
