@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["VIDEO_SUFFIXES", "BlindResult", "UnblindResult", "blind", "unblind", "parse_score"]
+__all__ = ["VIDEO_SUFFIXES", "BlindResult", "UnblindResult", "blind", "parse_score", "unblind"]
 
 #: File suffixes treated as video clips when treatments come from subfolders.
 VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv", ".m4v", ".wmv", ".mpg", ".mpeg", ".webm")

@@ -32,15 +32,15 @@ from pathlib import Path
 import numpy as np
 
 __all__ = [
-    "abdomen_inertia",
     "ABDOMEN_INERTIA",
+    "PAPER_FREQUENCIES",
+    "KappaFit",
+    "abdomen_inertia",
+    "analyse_directory",
     "estimate",
     "fit_kappa",
-    "KappaFit",
     "load_directory",
-    "analyse_directory",
     "plot_fit",
-    "PAPER_FREQUENCIES",
 ]
 
 #: Driving frequencies of the paper's lever trials, Hz.

@@ -20,17 +20,17 @@ from pathlib import Path
 import numpy as np
 
 __all__ = [
-    "Track",
-    "SpectrumResult",
-    "load_dlc",
-    "rms_velocity",
-    "rms_acceleration",
-    "tortuosity",
-    "box_dimension",
-    "spectrum",
-    "duration",
-    "metrics",
     "TORTUOSITY_WINDOW",
+    "SpectrumResult",
+    "Track",
+    "box_dimension",
+    "duration",
+    "load_dlc",
+    "metrics",
+    "rms_acceleration",
+    "rms_velocity",
+    "spectrum",
+    "tortuosity",
 ]
 
 #: Sliding-window length of the paper's tortuosity and spectra, in frames
@@ -179,7 +179,7 @@ def load_dlc(
         ds = load_poses.from_dlc_file(path, fps=fps)
     except FileNotFoundError:
         raise
-    except Exception as exc:  # movement raises KeyError/ValueError/OSError
+    except (KeyError, ValueError, TypeError, IndexError, OSError) as exc:  # movement's errors
         raise ValueError(f"{path}: malformed DeepLabCut file: {exc}") from None
 
     parts = [str(k) for k in ds.coords["keypoints"].values]
@@ -694,6 +694,6 @@ def metrics(xy, fps: float, window: int = TORTUOSITY_WINDOW) -> dict:
         "spectral_slope": spec.slope,
         "spectral_intercept": spec.intercept,
         "duration": duration(a, fps),
-        "n_frames": int(len(a)),
+        "n_frames": len(a),
         "n_missing": int((~np.isfinite(a).all(axis=1)).sum()),
     }

@@ -129,7 +129,7 @@ def test_unblind_tallies_and_tests(tmp_path):
 
 
 def test_unblind_errors(tmp_path):
-    res, key, scores = scored(tmp_path, {"s1": lambda o: True})
+    res, _key, scores = scored(tmp_path, {"s1": lambda o: True})
     bad = scores.copy()
     bad.loc[0, "clip"] = "clip_999.mp4"
     bad.to_csv(tmp_path / "unknown.csv", index=False)

@@ -20,13 +20,14 @@ from moth.stiffness import (
 
 KAPPA, ETA = 23000.0, 14075.8  # dyn*cm/rad, dyn*cm*s/rad (Table A2)
 FS, DURATION = 1000.0, 15.0  # Hz, s (the paper's recordings)
+AMPLITUDE = np.deg2rad(13.56) / 2  # rad (the 5 V sweep)
 
 
 def recording(freq, kappa=KAPPA, eta=ETA, inertia=ABDOMEN_INERTIA, duration=DURATION,
-              noise=0.003, seed=0, amplitude=np.deg2rad(13.56) / 2, phase=0.4, rest=0.05):
+              noise=0.003, seed=0, amplitude=AMPLITUDE, phase=0.4, rest=0.05):
     """theta = rest + A sin(wt + phase); tau = kappa (theta - rest) + eta theta' + I theta''."""
     rng = np.random.default_rng(seed)
-    t = np.arange(int(round(duration * FS))) / FS
+    t = np.arange(round(duration * FS)) / FS
     w = 2 * np.pi * freq
     s, c = np.sin(w * t + phase), np.cos(w * t + phase)
     theta = rest + amplitude * s
@@ -79,9 +80,9 @@ def test_less_than_one_cycle_is_an_error():
 
 
 @pytest.mark.parametrize("bad, match", [
-    (dict(freq=-1.0), "frequency must be positive"),
-    (dict(cut=10), "one length"),
-    (dict(nan=True), "NaN"),
+    ({"freq": -1.0}, "frequency must be positive"),
+    ({"cut": 10}, "one length"),
+    ({"nan": True}, "NaN"),
 ])
 def test_estimate_input_errors(bad, match):
     t, th, tau = recording(1.0, duration=2.0)

@@ -9,7 +9,7 @@ beside the folder, or to ``--key``. An existing key is never overwritten.
 
 from __future__ import annotations
 
-__all__ = ["NAME", "HELP", "add_arguments", "run"]
+__all__ = ["HELP", "NAME", "add_arguments", "run"]
 
 NAME = "blind"
 HELP = "copy clips to shuffled neutral names and write a separate key"

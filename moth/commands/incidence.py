@@ -7,7 +7,7 @@ Each COUNT is YES/TOTAL for one group. The paper's flight incidence,
 
 from __future__ import annotations
 
-__all__ = ["NAME", "HELP", "add_arguments", "run"]
+__all__ = ["HELP", "NAME", "add_arguments", "run"]
 
 NAME = "incidence"
 HELP = "chi-squared (and Fisher's exact) test on YES/TOTAL counts"

@@ -12,7 +12,7 @@ specimen is also fitted on its own. ``--out`` writes ``trials.csv``,
 
 from __future__ import annotations
 
-__all__ = ["NAME", "HELP", "add_arguments", "run"]
+__all__ = ["HELP", "NAME", "add_arguments", "run"]
 
 NAME = "stiffness"
 HELP = "torsional spring constant kappa from lever recordings"

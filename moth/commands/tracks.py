@@ -20,7 +20,7 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["NAME", "HELP", "add_arguments", "run", "atomic_output", "find_tracks", "METRICS"]
+__all__ = ["HELP", "METRICS", "NAME", "add_arguments", "atomic_output", "find_tracks", "run"]
 
 NAME = "tracks"
 HELP = "path metrics of DeepLabCut tracks and a two-group Wilcoxon comparison"

@@ -9,7 +9,7 @@ Wilcoxon rank-sum test on the per-clip yes fractions.
 
 from __future__ import annotations
 
-__all__ = ["NAME", "HELP", "add_arguments", "run"]
+__all__ = ["HELP", "NAME", "add_arguments", "run"]
 
 NAME = "unblind"
 HELP = "tally blinded yes/no scores per treatment and test the difference"
