@@ -343,9 +343,13 @@ class UndampedModes:
         The relative tolerance on |ω²| that defined the rigid modes.
     defective : bool
         True if the rigid eigenvectors span fewer dimensions than there are rigid
-        modes (a Jordan block at ω² = 0: a neutral mode that drifts linearly in time).
+        modes (a Jordan block at ω² = 0: a neutral mode that drifts linearly in time;
+        with the hover thrust, a rigid tilt that feeds a horizontal acceleration g·tilt).
     names : tuple of str
         Coordinate names of the rows of ``shapes``.
+    generalized : tuple of bool
+        True where the shape is a generalized eigenvector of ω² = 0 (M⁻¹K v lies in
+        the span of the true rigid eigenvectors, K v ≠ 0) rather than an eigenvector.
     """
 
     omega2: np.ndarray
@@ -356,6 +360,7 @@ class UndampedModes:
     rigid_tol: float
     defective: bool
     names: tuple
+    generalized: tuple = ()
 
     @property
     def lowest_nonzero(self) -> int | None:
@@ -434,25 +439,46 @@ def modes_of(M, K, rigid_tol: float = RIGID_TOL, imag_tol: float = IMAG_TOL,
         if not any_complex and v[k] < 0:
             v = -v
         shapes[:, j] = v
-    # M-orthonormal basis of the rigid subspace (eig returns an arbitrary one)
+    # M-orthonormal basis of the rigid subspace (eig returns an arbitrary one). If the
+    # zero eigenvalue is defective, eig's vectors are (nearly) parallel; the basis is
+    # then completed with generalized eigenvectors, null((M⁻¹K)^r), r = rigid count.
     rigid = [j for j, k in enumerate(kinds) if k == "rigid"]
     defective = False
-    if rigid:
+    generalized = [False] * n
+    if rigid and not any_complex:
+        r = len(rigid)
         R = shapes[:, rigid]
-        rank = np.linalg.matrix_rank(R, tol=1e-6)
-        defective = rank < len(rigid)
-        if not defective:
-            L = np.linalg.cholesky(M)
-            Q, _ = np.linalg.qr(L.T @ R)
-            R = scipy.linalg.solve_triangular(L.T, Q, lower=False)
-            for c in range(R.shape[1]):
-                k = int(np.argmax(np.abs(R[:, c])))
-                if not any_complex and R[k, c] < 0:
-                    R[:, c] = -R[:, c]
-            shapes[:, rigid] = R
+        defective = np.linalg.matrix_rank(R, tol=1e-6) < r
+        if defective:
+            _, s_k, vh_k = np.linalg.svd(K)
+            n_true = int(np.sum(s_k <= 1e-9 * s_k[0]))  # dim null(K): true eigenvectors
+            A0 = np.linalg.solve(M, K)
+            _, _, vh_p = np.linalg.svd(np.linalg.matrix_power(A0 / np.abs(A0).max(), r))
+            # eig's own (independent) rigid vectors first, so the true eigenvectors lead
+            R = np.hstack([R, vh_k[n - n_true:].T, vh_p[n - r:].T])
+        basis = []
+        for c in range(R.shape[1]):  # Gram–Schmidt in the M inner product
+            v = R[:, c].copy()
+            for b in basis:
+                v -= (b @ M @ v) * b
+            nv = math.sqrt(abs(v @ M @ v))
+            if nv > 1e-6 * math.sqrt(abs(R[:, c] @ M @ R[:, c])):
+                v = v / nv
+                k = int(np.argmax(np.abs(v)))
+                basis.append(-v if v[k] < 0 else v)
+            if len(basis) == r:
+                break
+        if len(basis) == r:
+            shapes[:, rigid] = np.array(basis).T
+            if defective:
+                kn = np.linalg.norm(K, 2)
+                for j in rigid:
+                    v = shapes[:, j]
+                    generalized[j] = bool(np.linalg.norm(K @ v) > 1e-9 * kn * np.linalg.norm(v))
     return UndampedModes(omega2=np.array(omega2), omega2_raw=w2,
                          frequencies_hz=np.array(freqs), kinds=tuple(kinds), shapes=shapes,
-                         rigid_tol=rigid_tol, defective=bool(defective), names=tuple(names))
+                         rigid_tol=rigid_tol, defective=bool(defective), names=tuple(names),
+                         generalized=tuple(generalized))
 
 
 def undamped_modes(lm: LinearModel, rigid_tol: float = RIGID_TOL) -> UndampedModes:
@@ -775,7 +801,7 @@ def report(params: Params | None = None, theta: float = PAPER_POSE[0],
         ``frequencies_hz`` (4, signed, ascending in ω²), ``kinds``, ``omega2``
         [rad²/s²], ``lowest_nonzero_hz`` (signed), ``lowest_nonzero_kind``,
         ``lowest_oscillatory_hz``, ``paper_hz`` (1.99), ``mode_shapes`` (columns,
-        mass-normalised), ``rigid_tol``, ``defective``, ``M``, ``C``, ``K``, ``B``,
+        mass-normalised), ``rigid_tol``, ``defective``, ``generalized``, ``M``, ``C``, ``K``, ``B``,
         ``K_inertial`` (4×4 nested lists), ``params`` (m1, m2, I1, I2, L1, L2, L3,
         kappa, eta, g, treatment, abdomen, inertia_formula), ``operating_point``,
         ``damped`` (``poles`` as [re, im], ``natural_frequencies_rad_s``,
@@ -800,6 +826,7 @@ def report(params: Params | None = None, theta: float = PAPER_POSE[0],
         "coordinates": list(modes.names),
         "rigid_tol": RIGID_TOL,
         "defective": modes.defective,
+        "generalized": list(modes.generalized),
         "M": lm.M, "C": lm.C, "K": lm.K, "B": lm.B, "K_inertial": lm.K_inertial,
         "k_convention": lm.k_convention,
         "params": {k: getattr(p, k) for k in ("m1", "m2", "I1", "I2", "L1", "L2", "L3",
@@ -847,10 +874,11 @@ def format_report(rep: dict) -> str:
     for k, (f, kind, w2) in enumerate(zip(rep["frequencies_hz"], rep["kinds"], rep["omega2"])):
         col = shapes[:, k] if shapes.ndim == 2 else shapes[:, k, 0]
         shp = ", ".join(f"{float(c):+.3f}" for c in col)
-        lines.append(f"    {k:>2} {_fmt_hz(f, kind):>20} {w2:>14.4g}   ({shp})")
+        gen = "  generalized eigenvector" if rep.get("generalized", [False] * 4)[k] else ""
+        lines.append(f"    {k:>2} {_fmt_hz(f, kind):>20} {w2:>14.4g}   ({shp}){gen}")
     if rep["defective"]:
-        lines.append("    note: the zero eigenvalue is defective (Jordan block): a neutral "
-                     "mode that drifts linearly in time")
+        lines.append("    note: the zero eigenvalue is defective (Jordan block): the "
+                     "generalized shape is a neutral mode whose drift grows in time")
     lines += ["", "  damped poles (python-control damp):",
               f"    {'pole [1/s]':>28} {'wn [Hz]':>12} {'zeta':>10}"]
     d = rep["damped"]
@@ -938,7 +966,8 @@ def plot_modes(lm: LinearModel, modes: UndampedModes | None = None, amplitude: f
         lim = 1.2 * (p.L2 + p.a2)
         ax.set_xlim(-lim, lim)
         ax.set_ylim(-lim, lim)
-        ax.set_title(f"mode {k}: {_fmt_hz(modes.frequencies_hz[k], modes.kinds[k])} Hz",
+        gen = " (generalized)" if modes.generalized and modes.generalized[k] else ""
+        ax.set_title(f"mode {k}: {_fmt_hz(modes.frequencies_hz[k], modes.kinds[k])} Hz{gen}",
                      fontsize=9)
         ax.set_xlabel("x [cm]")
         ax.text(0.02, 0.02, "v = (" + ", ".join(f"{c:+.2f}" for c in v) + ")",

@@ -105,12 +105,26 @@ def test_eigenpairs_satisfy_generalized_problem(abdomen, thrust):
     assert len(m.frequencies_hz) == 4
     assert np.all(np.diff(m.omega2) >= 0)  # ascending
     scale = np.linalg.norm(lm.K, 2)
+    true = [k for k in range(4) if not m.generalized[k]]
     for k in range(4):
         v = m.shapes[:, k]
+        assert np.conj(v) @ lm.M @ v == pytest.approx(1.0)
+        if m.generalized[k]:
+            # Jordan chain at ω² = 0: M⁻¹K v lies in the span of the true rigid eigenvectors
+            assert m.defective and m.kinds[k] == "rigid"
+            w = np.linalg.solve(lm.M, lm.K @ v)
+            N = m.shapes[:, [j for j in true if m.kinds[j] == "rigid"]]
+            coef, *_ = np.linalg.lstsq(N, w, rcond=None)
+            assert np.linalg.norm(w - N @ coef) <= 1e-8 * np.linalg.norm(w)
+            assert np.linalg.norm(w) > 0
+            continue
         r = (lm.K - m.omega2_raw[k] * lm.M) @ v
         assert np.linalg.norm(r) <= 1e-8 * scale * np.linalg.norm(v)
-        if not m.defective:
-            assert np.conj(v) @ lm.M @ v == pytest.approx(1.0)
+    if thrust:
+        # body-fixed thrust = weight: the rigid tilt θ = φ becomes neutral (Jordan chain)
+        assert m.defective and m.kinds.count("rigid") == 3
+        g = m.shapes[:, m.generalized.index(True)]
+        assert g[2] == pytest.approx(g[3])
     # translations never appear in K: at least two rigid modes
     assert m.kinds.count("rigid") >= 2
     # signed frequency convention, never silently |ω²|
