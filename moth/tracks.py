@@ -14,7 +14,7 @@ the results is in the track's unit. Missing points are NaN throughout.
 from __future__ import annotations
 
 import csv
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -56,7 +56,10 @@ class Track:
     bodypart : str
         The DeepLabCut body part.
     individual : str or None
-        The DeepLabCut individual (multi-animal files), else None.
+        The individual as movement names it (``"individual_0"`` for
+        single-animal files).
+    likelihood : float or None
+        The likelihood threshold applied when loading.
     """
 
     xy: np.ndarray
@@ -65,7 +68,7 @@ class Track:
     source: Path | None = None
     bodypart: str = "head"
     individual: str | None = None
-    likelihood: float | None = field(default=None)
+    likelihood: float | None = None
 
     def metrics(self, window: int = TORTUOSITY_WINDOW) -> dict:
         """:func:`metrics` of this track; errors name the source file."""
@@ -218,7 +221,7 @@ def load_dlc(
         time=time,
         source=path,
         bodypart=bodypart,
-        individual=ind if len(inds) > 1 or individual is not None else None,
+        individual=ind,
         likelihood=likelihood,
     )
 

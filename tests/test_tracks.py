@@ -97,7 +97,7 @@ def test_load_dlc_roundtrip_and_masking(tmp_path, suffix, multi):
     keep = lik >= 0.9
     assert np.isnan(tr.xy[~keep]).all()
     np.testing.assert_allclose(tr.xy[keep], 0.5 * head[keep], rtol=1e-12)
-    assert not np.isnan(tr.xy[7 + 1 :][keep[8:]]).any()
+    assert tr.likelihood == 0.9 and tr.individual == ("individual0" if multi else "individual_0")
     np.testing.assert_allclose(tr.time, np.arange(n) / 100)
     assert tr.fps == 100
     other = load_dlc(path, bodypart="thorax", likelihood=0.9)
