@@ -13,10 +13,11 @@ import tempfile
 import sympy as sp
 
 from derive import emit
+from derive.kernelform import Hoister, expand_sum_angles
 from derive.lagrange import equations_of_motion, first_order, state_jacobian
 from derive.linear import linearize
 from derive.model import control_efforts, dissipation, drag_efforts, kinetic_coenergy, potential
-from derive.symbols import PARAMS, P, Q, QD, STATE, U
+from derive.symbols import PARAMS, U_BODY, P, Q, QD, STATE, U
 
 __all__ = ["source_hash", "build", "write", "check"]
 
@@ -53,7 +54,7 @@ def _header(title: str, ops: dict[str, int]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _module(title: str, doc: str, functions, kernel: bool) -> str:
+def _module(title: str, doc: str, functions, kernel: bool, extra: str = "") -> str:
     bodies, ops = [], {}
     for fn in functions:
         src, n = emit.emit_function(fn, kernel=kernel)
@@ -65,7 +66,8 @@ def _module(title: str, doc: str, functions, kernel: bool) -> str:
         _header(title, ops)
         + f'"""{doc}"""\n\n'
         + imports
-        + "\n__all__ = [" + ", ".join(repr(n) for n in names) + "]\n\n\n"
+        + "\n__all__ = [" + ", ".join(repr(n) for n in names + (["N_CONSTANTS"] if extra else []))
+        + "]\n\n" + extra + "\n\n"
         + "\n\n".join(bodies)
     )
 
@@ -83,6 +85,27 @@ def _init_module() -> str:
     body += "PARAM_UNITS = {\n" + "".join(f"    {n!r}: {units[n]!r},\n" for n in names) + "}\n"
     body += "PARAM_DOCS = {\n" + "".join(f"    {n!r}: {docs[n]!r},\n" for n in names) + "}\n"
     return _header("Names, units and provenance of the generated code.", {}) + body
+
+
+def _kernels():
+    """Kernels for the compiled rollouts: body-frame controls and hoisted constants."""
+    M, f = equations_of_motion(frame="body")
+    g = first_order(M, f)
+    J = state_jacobian(g)
+    hoist = Hoister()
+    g_k = sp.Matrix([hoist(expand_sum_angles(e)) for e in g])
+    J_k = sp.Matrix(8, 8, [hoist(expand_sum_angles(e)) for e in J])
+    c = emit.Arg("c", hoist.symbols, "Constants from constants_kernel(p).")
+    ub = emit.Arg("ub", U_BODY, "Controls (F cos α, F sin α [dyn], τ_abdo, τ_wing [dyn·cm]).")
+    O = emit.Output
+    return [
+        emit.Function("constants", "Parameter-only constants c(p) used by the other kernels.",
+                      (_P,), (O("c", sp.Matrix(hoist.values), "constants"),)),
+        emit.Function("rhs", "First-order right-hand side ẏ = g(y, u).", (_STATE, ub, c),
+                      (O("ydot", g_k, "ẏ"),)),
+        emit.Function("jacobian", "Jacobian ∂g/∂y.", (_STATE, ub, c),
+                      (O("jac", J_k, "∂g/∂y", vector=False),)),
+    ]
 
 
 def build() -> dict[str, str]:
@@ -125,7 +148,8 @@ def build() -> dict[str, str]:
                       (O("M", Ml, "mass matrix", vector=False), O("C", C, "damping matrix", vector=False),
                        O("K", K, "stiffness matrix", vector=False), O("B", B, "input matrix", vector=False))),
     ]
-    kernels = [dyn[2], dyn[3]]
+    kernels = _kernels()
+    n_const = len(kernels[0].outputs[0].value)
     files = {
         "__init__.py": _init_module(),
         "dynamics.py": _module("Equations of motion of the two-body moth.",
@@ -139,7 +163,8 @@ def build() -> dict[str, str]:
                              linear, kernel=False),
         "kernels.py": _module("Single-sample kernels of the two-body moth, for numba.",
                               "Single-sample kernels (math only) of rhs and jacobian, compiled by moth.integrate.",
-                              kernels, kernel=True),
+                              kernels, kernel=True,
+                              extra=f"#: Length of the constant vector c of constants_kernel.\nN_CONSTANTS = {n_const}\n"),
     }
     return {name: _format(src) for name, src in files.items()}
 

@@ -31,10 +31,17 @@ class _PowMixin:
             return "(" + "*".join([base] * int(e)) + ")"
         if e.is_Integer and -4 <= int(e) <= -1:
             return "1/(" + self._print(b ** (-e)) + ")"
-        if e == sp.Rational(1, 2):
-            return self._sqrt(self._print(b))
-        if e == -sp.Rational(1, 2):
-            return "1/" + self._sqrt(self._print(b))
+        if e.is_Rational and e.q in (2, 4) and abs(e.p) <= 2 * e.q + 1:
+            # b**(k/2) and b**(k/4) as products of square roots: no pow() call.
+            whole, rest = divmod(abs(e.p), e.q)
+            base = self._print(b)
+            root = self._sqrt(base) if e.q == 2 else self._sqrt(self._sqrt(base))
+            if e.q == 4 and rest in (2, 3):
+                root = self._sqrt(base) if rest == 2 else f"{self._sqrt(base)}*{self._sqrt(self._sqrt(base))}"
+            factors = [self.parenthesize(b, sp.printing.precedence.PRECEDENCE["Mul"])] * whole
+            factors.append(root)
+            body = "*".join(factors)
+            return f"(1/({body}))" if e.p < 0 else f"({body})"
         return super()._print_Pow(expr, rational=rational)
 
 

@@ -17,9 +17,12 @@ from derive.symbols import Q, QD, STATE
 __all__ = ["equations_of_motion", "accelerations", "first_order", "state_jacobian"]
 
 
-def equations_of_motion():
-    """Return (M, f) with M(q) q̈ = f(q, q̇, u), both derived from T*, V, D and e."""
-    T, V, D, e = kinetic_coenergy(), potential(), dissipation(), efforts()
+def equations_of_motion(frame="polar"):
+    """Return (M, f) with M(q) q̈ = f(q, q̇, u), both derived from T*, V, D and e.
+
+    ``frame`` selects how the wing force enters (see :func:`derive.model.control_efforts`).
+    """
+    T, V, D, e = kinetic_coenergy(), potential(), dissipation(), efforts(frame)
     n = len(Q)
     M = sp.zeros(n, n)
     f = sp.zeros(n, 1)

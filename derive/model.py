@@ -21,7 +21,7 @@ Conventions (see ``shared/paper/NOTES.md``):
 
 import sympy as sp
 
-from derive.symbols import P, Q, QD, U
+from derive.symbols import U_BODY, P, Q, QD, U
 
 __all__ = ["positions", "kinetic_coenergy", "potential", "dissipation", "efforts",
            "drag_efforts", "control_efforts"]
@@ -70,10 +70,21 @@ def _generalized(force, point):
     return sp.Matrix([force.dot(sp.diff(point, qi)) for qi in Q])
 
 
-def control_efforts():
-    """Generalized efforts of the wing force and the two torques (virtual work, A.14–A.17)."""
+def control_efforts(frame="polar"):
+    """Generalized efforts of the wing force and the two torques (virtual work, A.14–A.17).
+
+    ``frame="polar"`` takes the force as (F, α); ``frame="body"`` as its body-frame
+    components (Fx, Fy) = (F cos α, F sin α) along and across the head-thorax axis,
+    the same force F (cos(θ + α), sin(θ + α)) = Fx e_axis + Fy e_perp.
+    """
     _, _, r3 = positions()
-    wing = sp.Matrix([F * sp.cos(th + alpha), F * sp.sin(th + alpha)])
+    if frame == "polar":
+        wing = sp.Matrix([F * sp.cos(th + alpha), F * sp.sin(th + alpha)])
+    elif frame == "body":
+        fx, fy = U_BODY[0], U_BODY[1]
+        wing = sp.Matrix([fx * sp.cos(th) - fy * sp.sin(th), fx * sp.sin(th) + fy * sp.cos(th)])
+    else:
+        raise ValueError(f"frame: expected 'polar' or 'body', got {frame!r}")
     q_force = _generalized(wing, r3)
     # A torque τ on a body with angle ψ does virtual work τ δψ.
     q_torque = sp.Matrix([0, 0, tau_abdo + tau_wing, -tau_abdo])
@@ -107,6 +118,6 @@ def drag_efforts():
     return P["drag"] * _generalized(sp.Matrix([fx, fy]), joint)
 
 
-def efforts():
+def efforts(frame="polar"):
     """All generalized applied efforts e_q (controls + drag)."""
-    return control_efforts() + drag_efforts()
+    return control_efforts(frame) + drag_efforts()

@@ -9,7 +9,7 @@ entries in this order.
 
 import sympy as sp
 
-__all__ = ["Q", "QD", "QDD", "U", "PARAMS", "STATE", "P"]
+__all__ = ["Q", "QD", "QDD", "U", "U_BODY", "PARAMS", "STATE", "P"]
 
 _R = {"real": True}
 
@@ -22,6 +22,8 @@ QD = sp.symbols("xd yd thetad phid", **_R)
 QDD = sp.symbols("xdd ydd thetadd phidd", **_R)
 #: Controls u = (F [dyn], α [rad], τ_abdo [dyn·cm], τ_wing [dyn·cm]).
 U = sp.symbols("F alpha tau_abdo tau_wing", **_R)
+#: Body-frame controls of the compiled kernels: (F cos α, F sin α, τ_abdo, τ_wing).
+U_BODY = sp.symbols("Fx Fy", real=True) + U[2:]
 #: The state y = (q, q̇).
 STATE = tuple(Q) + tuple(QD)
 
