@@ -1,0 +1,83 @@
+"""Flight metrics of the paper: tracking error (eq. 4), work (eq. 5), cost of transport (eq. 6).
+
+Each is evaluated per re-plan on the selected sample's 20 ms prediction (the
+paper's "20 ms interval"): from the re-plan's initial state to the predicted
+state at the horizon's end.
+
+Caveats
+-------
+- The cost of transport divides by the distance travelled |Δr|; an interval in
+  which the joint barely moves gives a huge value (infinite at |Δr| = 0). Flight
+  summaries therefore report the median beside the mean; do not compare means
+  of CoT across groups without looking at the distribution.
+- Positions are those of the joint (x, y), the model's translational coordinates.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["tracking_error", "work", "cost_of_transport", "summary"]
+
+
+def tracking_error(end, goal, body_length: float) -> np.ndarray:
+    """Non-dimensional tracking error (eq. 4).
+
+    Parameters
+    ----------
+    end, goal : array, shape (..., 8) or (..., 2)
+        Predicted state at the horizon's end and the goal there; only x, y are used.
+    body_length : float
+        2 (L1 + L2) [cm] (NOTES.md).
+
+    Returns
+    -------
+    ndarray, shape (...)
+        √((x − x_goal)² + (y − y_goal)²) / body length.
+    """
+    end, goal = np.asarray(end), np.asarray(goal)
+    return np.hypot(end[..., 0] - goal[..., 0], end[..., 1] - goal[..., 1]) / body_length
+
+
+def work(u, start, end, L3: float) -> np.ndarray:
+    """Mechanical work over one interval (eq. 5) [erg].
+
+    Work = F |Δr| + |(r × F) Δθ| + |τ_wing Δθ| + |τ_abdo Δβ|, with r × F = L3 F sin α
+    the moment of the wing force about the joint and β = φ − θ − π the flexion.
+
+    Parameters
+    ----------
+    u : array, shape (..., 4)
+        Controls (F, α, τ_abdo, τ_wing).
+    start, end : array, shape (..., 8)
+        States at the start and the end of the interval.
+    L3 : float
+        Joint to the force point [cm].
+    """
+    u, start, end = np.asarray(u), np.asarray(start), np.asarray(end)
+    F, alpha, tau_abdo, tau_wing = (u[..., i] for i in range(4))
+    dr = np.hypot(end[..., 0] - start[..., 0], end[..., 1] - start[..., 1])
+    dtheta = end[..., 2] - start[..., 2]
+    dbeta = (end[..., 3] - end[..., 2]) - (start[..., 3] - start[..., 2])
+    return (F * dr + np.abs(L3 * F * np.sin(alpha) * dtheta) + np.abs(tau_wing * dtheta)
+            + np.abs(tau_abdo * dbeta))
+
+
+def cost_of_transport(work_, start, end, m1: float, g: float) -> np.ndarray:
+    """Cost of transport Work / (m1 g |Δr|) (eq. 6), dimensionless; inf where |Δr| = 0."""
+    start, end = np.asarray(start), np.asarray(end)
+    dr = np.hypot(end[..., 0] - start[..., 0], end[..., 1] - start[..., 1])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.asarray(work_) / (m1 * g * dr)
+
+
+def summary(values) -> dict:
+    """Mean and median of the finite values, and how many were not finite."""
+    v = np.asarray(values, dtype=np.float64)
+    fin = v[np.isfinite(v)]
+    return {
+        "mean": float(np.mean(fin)) if fin.size else float("nan"),
+        "median": float(np.median(fin)) if fin.size else float("nan"),
+        "n": int(v.size),
+        "n_nonfinite": int(v.size - fin.size),
+    }
