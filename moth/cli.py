@@ -16,6 +16,8 @@ __all__ = ["main", "COMMANDS"]
 #: Subcommand modules, in the order ``moth --help`` lists them.
 COMMANDS = [
     "moth.commands.derive",
+    "moth.commands.fly",
+    "moth.commands.plot",
     "moth.commands.modes",
     "moth.commands.tracks",
     "moth.commands.incidence",

@@ -1,0 +1,78 @@
+"""Fly one flight of the sampling flower tracker and write a self-describing result file.
+
+The result file (NetCDF-4) holds the executed states, chosen controls, each
+re-plan's prediction and goal, the metrics, all parameters, the settings, the
+seed, the package version and the generated-code hash. If every sample of a
+re-plan diverges, the flight so far is saved (marked incomplete) and the
+command exits with status 1.
+"""
+
+from __future__ import annotations
+
+import json
+import pathlib
+import sys
+
+NAME = "fly"
+HELP = "fly the moth after the flower (the paper's sampling receding-horizon controller)"
+
+
+def add_arguments(p):
+    p.add_argument("--treatment", default="fa", help="fa, fs, ua or us (default fa)")
+    p.add_argument("--abdomen", default="regular", help="regular or reduced (default regular)")
+    p.add_argument("--duration", type=float, default=10.0, help="flight time [s] (default 10)")
+    p.add_argument("--samples", type=int, default=2500, help="controls per re-plan (default 2500)")
+    p.add_argument("--horizon", type=float, default=0.02, help="rollout horizon [s] (default 0.02)")
+    p.add_argument("--execute", type=float, default=0.25,
+                   help="fraction of the horizon executed per re-plan (default 0.25)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the whole flight (default 0)")
+    p.add_argument("--screen-steps", type=int, default=None,
+                   help="screening steps per horizon (default moth.integrate.SCREEN_STEPS; 0: none)")
+    p.add_argument("--refine", type=int, default=8,
+                   help="best screened samples re-integrated accurately (default 8)")
+    p.add_argument("--params", type=pathlib.Path, default=None, help="TOML file of parameter overrides")
+    p.add_argument("--threads", type=int, default=None, help="numba threads (default all cores)")
+    p.add_argument("--out", type=pathlib.Path, default=None, help="result file (.nc)")
+    p.add_argument("--json", action="store_true", help="print a one-line JSON summary")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def run(args) -> int:
+    from moth import integrate
+    from moth.control import FlightError, fly
+    from moth.io import save_flight
+    from moth.model import params
+
+    p = params(args.treatment, args.abdomen, toml=args.params)
+    if args.out is not None:
+        out = pathlib.Path(args.out)
+        if out.exists() and out.is_dir():
+            raise ValueError(f"--out: {out} is a folder; expected a file name such as flight.nc")
+    if args.threads is not None:
+        if args.threads < 1:
+            raise ValueError(f"--threads: expected ≥ 1, got {args.threads}")
+        integrate.set_threads(args.threads)
+    screen = integrate.SCREEN_STEPS if args.screen_steps is None else (args.screen_steps or None)
+    status = 0
+    try:
+        flight = fly(p, duration=args.duration, samples=args.samples, horizon=args.horizon,
+                     execute=args.execute, seed=args.seed, screen_steps=screen, refine=args.refine,
+                     progress=not args.no_progress and sys.stderr.isatty())
+    except FlightError as exc:
+        print(f"moth fly: {exc}; saving the flight so far", file=sys.stderr)
+        flight, status = exc.flight, 1
+    if args.out is not None:
+        save_flight(flight, args.out)
+    summary = flight.summary()
+    if args.json:
+        print(json.dumps(summary, sort_keys=True))
+    else:
+        print(f"{summary['group']} seed {summary['seed']}: {summary['replans']} re-plans in "
+              f"{summary['wall_time_s']:.1f} s")
+        print(f"  tracking error   mean {summary['tracking_error_mean']:.4g}  "
+              f"median {summary['tracking_error_median']:.4g}")
+        print(f"  cost of transport mean {summary['cost_of_transport_mean']:.4g}  "
+              f"median {summary['cost_of_transport_median']:.4g}")
+        if args.out is not None:
+            print(f"  wrote {args.out}")
+    return status
