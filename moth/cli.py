@@ -24,6 +24,8 @@ COMMANDS = [
     "moth.commands.stiffness",
     "moth.commands.blind",
     "moth.commands.unblind",
+    "moth.commands.sweep",
+    "moth.commands.report",
 ]
 
 
