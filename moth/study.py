@@ -1,0 +1,249 @@
+"""Statistics of the simulation study: per-flight summaries, Kruskal–Wallis, Dunn, letters.
+
+The unit of analysis is the flight (paper: 40 flights per group): each flight
+contributes its mean (and median) non-dimensional tracking error and cost of
+transport over its re-plans, and its abdomen spin (:func:`spin`).
+
+- :func:`kruskal` — Kruskal–Wallis H (reported as χ² with k − 1 df), P and the
+  effect size η² = (H − k + 1) / (n − k).
+- :func:`dunn` — Dunn's post-hoc test with Bonferroni-adjusted P
+  (:func:`scikit_posthocs.posthoc_dunn`).
+- :func:`letters` — compact letter display from an adjusted P matrix by the
+  insert–absorb algorithm of Piepho (2004): groups that share a letter are not
+  significantly different; every non-significant pair shares a letter.
+- :func:`mannwhitney` — two-sided Mann–Whitney U of two groups.
+"""
+
+from __future__ import annotations
+
+import math
+import pathlib
+
+import numpy as np
+
+from moth.model import GROUPS
+
+__all__ = ["spin", "flight_row", "flight_table", "kruskal", "dunn", "letters", "mannwhitney",
+           "best_set", "METRICS", "COLUMNS"]
+
+#: Per-flight metric columns of :func:`flight_table` and what they are.
+METRICS = {
+    "tracking_error_mean": "mean non-dimensional tracking error (eq. 4)",
+    "tracking_error_median": "median non-dimensional tracking error (eq. 4)",
+    "cost_of_transport_mean": "mean cost of transport (eq. 6, finite intervals)",
+    "cost_of_transport_median": "median cost of transport (eq. 6, finite intervals)",
+}
+
+
+#: Columns of :func:`flight_table`.
+COLUMNS = ["group", "treatment", "abdomen", "run", "seed", "complete", "replans", "flight_time_s",
+           *METRICS, "cost_of_transport_nonfinite", "abdomen_turns", "abdomen_full_turn",
+           "abdomen_rate_rad_s", "wall_time_s", "path"]
+
+
+def spin(times, phi) -> dict:
+    """How much the abdomen turns in a flight.
+
+    Parameters
+    ----------
+    times : (n,) s
+    phi : (n,) rad — abdomen angle from +x, continuous (not wrapped), as integrated.
+
+    Returns
+    -------
+    dict
+        ``turns``: max |φ(t) − φ(0)| / 2π, the largest excursion from the start in
+        full turns; ``full_turn``: turns ≥ 1 (the abdomen went all the way round);
+        ``path_rad_per_s``: Σ |Δφ| / flight time, the mean abdomen turning rate [rad/s].
+    """
+    t, p = np.asarray(times, float), np.asarray(phi, float)
+    ok = np.isfinite(p)
+    t, p = t[ok], p[ok]
+    if p.size < 2 or t[-1] <= t[0]:
+        return {"turns": float("nan"), "full_turn": False, "path_rad_per_s": float("nan")}
+    turns = float(np.max(np.abs(p - p[0])) / (2 * math.pi))
+    return {"turns": turns, "full_turn": bool(turns >= 1.0),
+            "path_rad_per_s": float(np.sum(np.abs(np.diff(p))) / (t[-1] - t[0]))}
+
+
+def flight_row(flight, run: int | None = None, path=None) -> dict:
+    """One row of :func:`flight_table` for a :class:`moth.control.Flight`."""
+    s = flight.summary()
+    sp = spin(flight.times, flight.states[:, 3])
+    return {"group": flight.params.group, "treatment": flight.params.treatment,
+            "abdomen": flight.params.abdomen, "run": run, "seed": str(flight.seed),
+            "complete": bool(flight.complete), "replans": s["replans"],
+            "flight_time_s": float(flight.times[-1] - flight.times[0]),
+            **{k: s[k] for k in METRICS}, "cost_of_transport_nonfinite": s[
+                "cost_of_transport_nonfinite"],
+            "abdomen_turns": sp["turns"], "abdomen_full_turn": sp["full_turn"],
+            "abdomen_rate_rad_s": sp["path_rad_per_s"], "wall_time_s": s["wall_time_s"],
+            "path": None if path is None else str(path)}
+
+
+def flight_table(study_dir):
+    """Per-flight summaries of every result file of a study folder, as a pandas DataFrame.
+
+    Rows are sorted by group (in :data:`moth.model.GROUPS` order) and run.
+
+    Raises
+    ------
+    FileNotFoundError
+        No ``flights`` folder.
+    moth.io.ResultFileError
+        A truncated or corrupt result file (named; ``moth sweep`` flies it again).
+    """
+    import pandas as pd
+
+    from moth.io import load_flight
+
+    root = pathlib.Path(study_dir) / "flights"
+    if not root.is_dir():
+        raise FileNotFoundError(f"{root} does not exist: not a study folder (run `moth sweep`)")
+    rows = []
+    for path in sorted(root.glob("*/run-*.nc")):
+        run = int(path.stem.split("-")[1])
+        try:
+            rows.append(flight_row(load_flight(path), run=run, path=path))
+        except ValueError as exc:
+            raise type(exc)(f"{exc}; run the same `moth sweep` again to fly it again") from None
+    df = pd.DataFrame(rows, columns=COLUMNS)
+    if df.empty:
+        return df
+    df["group"] = pd.Categorical(df["group"], categories=list(GROUPS), ordered=True)
+    return df.sort_values(["group", "run"]).reset_index(drop=True)
+
+
+def _samples(df, value, groups):
+    return [np.asarray(df.loc[df["group"] == g, value], float) for g in groups]
+
+
+def kruskal(df, value: str, groups=None) -> dict:
+    """Kruskal–Wallis test of ``value`` across groups (finite values only).
+
+    Returns
+    -------
+    dict
+        ``H`` (χ²), ``df`` = k − 1, ``p``, ``eta2`` = (H − k + 1)/(n − k), ``n``, ``k``,
+        ``groups`` (those with data). NaN statistics if fewer than two groups have data,
+        all values are identical or n ≤ k.
+    """
+    from scipy import stats
+
+    groups = list(groups or GROUPS)
+    data = [x[np.isfinite(x)] for x in _samples(df, value, groups)]
+    keep = [(g, x) for g, x in zip(groups, data) if x.size]
+    k, n = len(keep), int(sum(x.size for _, x in keep))
+    out = {"H": math.nan, "df": k - 1, "p": math.nan, "eta2": math.nan, "n": n, "k": k,
+           "groups": [g for g, _ in keep]}
+    if k < 2 or n <= k:
+        return out
+    try:
+        h, p = stats.kruskal(*[x for _, x in keep])
+    except ValueError:  # all numbers identical
+        return out
+    out.update(H=float(h), p=float(p), eta2=float((h - k + 1) / (n - k)))
+    return out
+
+
+def dunn(df, value: str, groups=None):
+    """Dunn's test, Bonferroni-adjusted P, as a square DataFrame indexed by group.
+
+    Groups without finite data get NaN rows and columns.
+    """
+    import pandas as pd
+    import scikit_posthocs as sp
+
+    groups = list(groups or GROUPS)
+    d = df.loc[np.isfinite(df[value].astype(float)), ["group", value]].copy()
+    d["group"] = d["group"].astype(str)
+    present = [g for g in groups if (d["group"] == g).any()]
+    out = pd.DataFrame(np.nan, index=groups, columns=groups)
+    if len(present) >= 2:
+        p = sp.posthoc_dunn(d[d["group"].isin(present)], val_col=value, group_col="group",
+                            p_adjust="bonferroni")
+        out.loc[present, present] = p.loc[present, present].to_numpy()
+    for g in groups:
+        out.loc[g, g] = 1.0
+    return out
+
+
+def letters(pmatrix, alpha: float = 0.05, order=None) -> dict:
+    """Compact letter display by insert–absorb (Piepho 2004).
+
+    Parameters
+    ----------
+    pmatrix : DataFrame (k, k)
+        Symmetric adjusted P values indexed and labelled by group. NaN means "no test"
+        and counts as not significant.
+    alpha : float
+        A pair differs if P < alpha.
+    order : sequence, optional
+        Groups in the order letters are handed out (e.g. by increasing median, so the
+        lowest gets "a"); default the matrix order.
+
+    Returns
+    -------
+    dict group → str of letters ("a", "ab", …; beyond 26 letters "A"…, then "a1"…).
+    """
+    names = list(order if order is not None else pmatrix.index)
+    rank = {g: i for i, g in enumerate(names)}
+    cols = [set(names)]
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            p = pmatrix.loc[a, b]
+            if not (np.isfinite(p) and p < alpha):
+                continue
+            new = []
+            for c in cols:
+                if a in c and b in c:
+                    new += [c - {a}, c - {b}]
+                else:
+                    new.append(c)
+            # absorb: drop columns contained in another one (and duplicates)
+            uniq = []
+            for c in sorted(new, key=len, reverse=True):
+                if not any(c <= u for u in uniq):
+                    uniq.append(c)
+            cols = uniq
+    cols.sort(key=lambda c: sorted(rank[g] for g in c))
+    symbols = [chr(ord("a") + i) for i in range(26)] + [chr(ord("A") + i) for i in range(26)]
+    symbol = [symbols[i] if i < len(symbols) else f"a{i - len(symbols) + 1}"
+              for i in range(len(cols))]
+    return {g: "".join(s for s, c in zip(symbol, cols) if g in c) for g in names}
+
+
+def best_set(df, value: str, pmatrix, alpha: float = 0.05, groups=None) -> dict:
+    """The group with the lowest median and every group not significantly different from it.
+
+    Returns
+    -------
+    dict ``best`` (group), ``set`` (sorted by median), ``medians`` (group → median).
+    """
+    groups = list(groups or GROUPS)
+    med = {}
+    for g, x in zip(groups, _samples(df, value, groups)):
+        x = x[np.isfinite(x)]
+        if x.size:
+            med[g] = float(np.median(x))
+    if not med:
+        return {"best": None, "set": [], "medians": med}
+    best = min(med, key=med.get)
+    same = [g for g in med if g == best or not (np.isfinite(pmatrix.loc[best, g])
+                                                 and pmatrix.loc[best, g] < alpha)]
+    return {"best": best, "set": sorted(same, key=med.get), "medians": med}
+
+
+def mannwhitney(x, y) -> dict:
+    """Two-sided Mann–Whitney U of finite x against finite y (``U`` of x, ``p``, medians)."""
+    from scipy import stats
+
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    x, y = x[np.isfinite(x)], y[np.isfinite(y)]
+    out = {"U": math.nan, "p": math.nan, "n_x": int(x.size), "n_y": int(y.size),
+           "median_x": float(np.median(x)) if x.size else math.nan,
+           "median_y": float(np.median(y)) if y.size else math.nan}
+    if x.size and y.size:
+        r = stats.mannwhitneyu(x, y, alternative="two-sided")
+        out.update(U=float(r.statistic), p=float(r.pvalue))
+    return out
