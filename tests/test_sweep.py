@@ -1,0 +1,197 @@
+"""The study sweep: seeds, determinism across backends, resume after SIGKILL, bad input."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from moth import sweep
+from moth.io import load_flight
+from moth.model import GROUPS
+
+TINY = {"duration": 0.02, "samples": 20, "screen_steps": 4, "seed": 7, "progress": False}
+PAIR = ["ua-reduced", "fa-regular"]
+ARRAYS = ("times", "states", "controls", "predicted", "loss", "tracking_error", "work",
+          "cost_of_transport")
+
+
+def _data(out):
+    files = sorted((out / "flights").glob("*/run-*.nc"))
+    return {f.relative_to(out).as_posix(): load_flight(f) for f in files}
+
+
+def _same(a, b):
+    assert a.keys() == b.keys()
+    for k in a:
+        assert a[k].seed == b[k].seed, k
+        for name in ARRAYS:
+            np.testing.assert_array_equal(getattr(a[k], name), getattr(b[k], name), err_msg=k)
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    out = tmp_path_factory.mktemp("serial")
+    res = sweep.run_sweep(out, runs=2, groups=PAIR, workers=1, **TINY)
+    return out, res
+
+
+def test_flight_seed_by_group_and_run():
+    s = {sweep.flight_seed(0, g, r) for g in GROUPS for r in range(5)}
+    assert len(s) == 40
+    assert sweep.flight_seed(0, "fa-regular", 3) == sweep.flight_seed(0, "fa-regular", 3)
+    assert sweep.flight_seed(1, "fa-regular", 3) != sweep.flight_seed(0, "fa-regular", 3)
+
+
+def test_serial_layout_and_manifest(serial):
+    out, res = serial
+    assert (res.total, res.flown, res.skipped, res.failed) == (4, 4, 0, 0)
+    for g in PAIR:
+        for r in range(2):
+            f = load_flight(sweep.flight_path(out, g, r))
+            assert f.params.group == g and f.seed == sweep.flight_seed(7, g, r) and f.complete
+    m = json.loads((out / "manifest.json").read_text())
+    assert m["options"]["runs"] == 2 and m["study"]["seed"] == 7
+    assert set(m["versions"]) >= {"moth", "numpy", "numba", "python"}
+    from moth.generated import SOURCE_HASH
+    assert m["generated_hash"] == SOURCE_HASH and m["status"] == "complete"
+
+
+def test_rerun_skips_everything(serial):
+    out, _ = serial
+    res = sweep.run_sweep(out, runs=2, groups=PAIR, workers=1, **TINY)
+    assert (res.flown, res.skipped) == (0, 4)
+
+
+def test_two_workers_same_data_any_order(serial, tmp_path):
+    out, _ = serial
+    res = sweep.run_sweep(tmp_path, runs=2, groups=list(reversed(PAIR)), workers=2, **TINY)
+    assert res.flown == 4
+    _same(_data(out), _data(tmp_path))
+
+
+def test_subset_reproduces(serial, tmp_path):
+    out, _ = serial
+    sweep.run_sweep(tmp_path, runs=1, groups=["fa-regular"], workers=1, **TINY)
+    a = load_flight(sweep.flight_path(out, "fa-regular", 0))
+    b = load_flight(sweep.flight_path(tmp_path, "fa-regular", 0))
+    np.testing.assert_array_equal(a.states, b.states)
+
+
+def test_dask_local_cluster_same_data(serial, tmp_path):
+    pytest.importorskip("distributed")
+    out, _ = serial
+    res = sweep.run_sweep(tmp_path, runs=2, groups=PAIR, workers=2, dask="local", **TINY)
+    assert res.flown == 4
+    _same(_data(out), _data(tmp_path))
+
+
+def test_corrupt_and_truncated_files_named_and_reflown(serial, tmp_path):
+    out, _ = serial
+    work = tmp_path / "study"
+    shutil.copytree(out, work)
+    bad = sweep.flight_path(work, "fa-regular", 1)
+    trunc = sweep.flight_path(work, "ua-reduced", 0)
+    bad.write_bytes(b"not a netcdf file")
+    data = trunc.read_bytes()
+    trunc.write_bytes(data[: len(data) // 3])
+    messages = []
+    res = sweep.run_sweep(work, runs=2, groups=PAIR, workers=1, log=messages.append, **TINY)
+    assert res.flown == 2 and sorted(res.rerun) == sorted([str(bad), str(trunc)])
+    text = "\n".join(messages)
+    assert str(bad) in text and str(trunc) in text
+    _same(_data(out), _data(work))
+
+
+def test_failed_flight_saved_and_not_retried(tmp_path, monkeypatch):
+    import moth.control as control
+
+    real = control.fly
+
+    def failing(params, **kw):
+        partial = real(params, **{**kw, "duration": 0.005})
+        partial.complete = False
+        raise control.FlightError("all samples diverged", partial)
+
+    monkeypatch.setattr(control, "fly", failing)
+    res = sweep.run_sweep(tmp_path, runs=1, groups=["ua-regular"], workers=1, log=lambda m: None,
+                          **TINY)
+    assert (res.flown, res.failed) == (1, 1)
+    assert not load_flight(sweep.flight_path(tmp_path, "ua-regular", 0)).complete
+    monkeypatch.setattr(control, "fly", real)
+    res = sweep.run_sweep(tmp_path, runs=1, groups=["ua-regular"], workers=1, **TINY)
+    assert (res.flown, res.skipped, res.failed) == (0, 1, 1)
+
+
+def test_sigkill_then_resume(tmp_path):
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "moth.cli", "sweep", "--out", str(out), "--runs", "4",
+           "--groups", ",".join(PAIR), "--duration", "0.03", "--samples", "20",
+           "--screen-steps", "4", "--workers", "1", "--seed", "7", "--no-progress"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 60
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            if len(list((out / "flights").glob("*/run-*.nc"))) >= 2:
+                break
+            time.sleep(0.02)
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait()
+    before = len(list((out / "flights").glob("*/run-*.nc")))
+    assert 1 <= before <= 8
+    (out / "flights" / "fa-regular" / ".run-003.nc.zzz.tmp").write_bytes(b"half")  # as if killed
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    files = sorted((out / "flights").glob("*/run-*.nc"))
+    assert len(files) == 8 and not list((out / "flights").glob("*/.*.tmp"))
+    for f in files:
+        assert load_flight(f).complete
+    m = json.loads((out / "manifest.json").read_text())
+    assert m["history"][-1]["skipped"] == before and m["status"] == "complete"
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"groups": "fa-regular,xx-regular"}, "unknown group 'xx-regular'"),
+    ({"runs": 0}, "runs"),
+    ({"runs": -3}, "runs"),
+    ({"duration": 0}, "duration"),
+    ({"workers": 0}, "workers"),
+    ({"dask": "nonsense"}, "dask"),
+])
+def test_bad_input(tmp_path, kw, match):
+    args = {"runs": 1, "groups": ["fa-regular"], "workers": 1, **TINY, **kw}
+    with pytest.raises(ValueError, match=match):
+        sweep.run_sweep(tmp_path / "out", **args)
+    assert not list(tmp_path.glob("out/flights/*/*.nc"))
+
+
+def test_unwritable_output_folder(tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("x")
+    with pytest.raises(ValueError, match=f"output folder {blocker / 'study'}"):
+        sweep.run_sweep(blocker / "study", runs=1, groups=["fa-regular"], workers=1, **TINY)
+
+
+def test_resume_with_other_settings_refused(serial):
+    out, _ = serial
+    before = {p: p.stat().st_mtime_ns for p in (out / "flights").glob("*/*.nc")}
+    with pytest.raises(ValueError, match="samples: 20 there, 21 now"):
+        sweep.run_sweep(out, runs=2, groups=PAIR, workers=1, **{**TINY, "samples": 21})
+    assert before == {p: p.stat().st_mtime_ns for p in (out / "flights").glob("*/*.nc")}
+
+
+def test_cli_bad_input_returns_2(tmp_path, capsys):
+    from moth.cli import main
+
+    assert main(["sweep", "--out", str(tmp_path), "--runs", "0", "--no-progress"]) == 2
+    assert "runs" in capsys.readouterr().err
+    assert main(["sweep", "--out", str(tmp_path), "--groups", "zz", "--no-progress"]) == 2
+    assert "unknown group 'zz'" in capsys.readouterr().err
