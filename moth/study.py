@@ -138,9 +138,15 @@ def kruskal(df, value: str, groups=None) -> dict:
            "groups": [g for g, _ in keep]}
     if k < 2 or n <= k:
         return out
+    import warnings
+
     try:
-        h, p = stats.kruskal(*[x for _, x in keep])
-    except ValueError:  # all numbers identical
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # all values tied: H = NaN
+            h, p = stats.kruskal(*[x for _, x in keep])
+    except ValueError:  # all numbers identical (older scipy)
+        return out
+    if not np.isfinite(h):
         return out
     out.update(H=float(h), p=float(p), eta2=float((h - k + 1) / (n - k)))
     return out
