@@ -12,7 +12,7 @@ Every re-plan (every ``execute × horizon`` = 5 ms by default) the controller
 Screening and the recorded flight
 ---------------------------------
 Step 2 runs at a cheap *screening* setting (:data:`moth.integrate.SCREEN_STEPS`
-steps per horizon). The ``refine`` best screened samples are then re-integrated
+steps per horizon, one Jacobian per rollout). The ``refine`` best screened samples are then re-integrated
 at the accurate setting (:data:`moth.integrate.DEFAULT_STEPS`, scaled error
 ≤ 1e-5 against Radau), re-scored, and the best of those is the winner. What the
 flight records (the next initial state, the predicted end state, the loss and
@@ -38,7 +38,7 @@ import numpy as np
 
 from moth import goal as goal_mod
 from moth import metrics
-from moth.integrate import DEFAULT_STEPS, SCREEN_STEPS, rollout
+from moth.integrate import DEFAULT_STEPS, SCREEN_JAC_EVERY, SCREEN_STEPS, rollout
 from moth.model import Params
 
 __all__ = ["ControlBox", "WEIGHTS", "Flight", "FlightError", "fly", "loss", "draw_controls"]
@@ -245,7 +245,7 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
     settings = {"duration": duration, "samples": samples, "horizon": horizon, "execute": execute,
                 "screen_steps": screen_steps if screen_steps is not None else -1,
                 "steps": steps, "refine": refine, "weights": dict(weights or WEIGHTS),
-                "box": dataclasses.asdict(box)}
+                "box": {k: [float(x) for x in v] for k, v in dataclasses.asdict(box).items()}}
 
     def result(k, complete):
         start, end = states[:k], predicted[:k]
@@ -269,7 +269,8 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
             u = draw_controls(rng, samples, box, params.wing_torque)
             g = goals[k]
             if screen_steps is not None:
-                screened = rollout(y, u, horizon, params, steps=screen_steps)
+                screened = rollout(y, u, horizon, params, steps=screen_steps,
+                                   jac_every=min(SCREEN_JAC_EVERY, screen_steps))
                 lk = loss(screened, g, weights)
                 diverged[k] = int(np.sum(~np.isfinite(screened).all(axis=1)))
                 finite = np.flatnonzero(np.isfinite(lk))

@@ -30,15 +30,18 @@ import numpy as np
 from moth.generated.kernels import N_CONSTANTS, constants_kernel, jacobian_kernel, rhs_kernel
 from moth.model import Params
 
-__all__ = ["rollout", "Rollout", "ROS34PW2", "DEFAULT_STEPS", "SCREEN_STEPS", "set_threads"]
+__all__ = ["rollout", "Rollout", "ROS34PW2", "DEFAULT_STEPS", "SCREEN_STEPS", "SCREEN_JAC_EVERY",
+           "set_threads", "constants", "body_controls"]
 
 #: Steps per 20 ms horizon for the accurate setting (h = 50 µs).
 DEFAULT_STEPS = 400
-#: Steps per 20 ms horizon for the screening setting of the controller (h = 0.5 ms).
-SCREEN_STEPS = 40
+#: Steps per 20 ms horizon for the screening setting of the controller (h = 2 ms).
+SCREEN_STEPS = 10
+#: Jacobian updates in the screening setting: once per rollout (see :func:`rollout`).
+SCREEN_JAC_EVERY = 10
 
-_rhs = nb.njit(cache=True, fastmath=False)(rhs_kernel)
-_jac = nb.njit(cache=True, fastmath=False)(jacobian_kernel)
+_rhs = nb.njit(cache=True, fastmath={"contract"})(rhs_kernel)
+_jac = nb.njit(cache=True, fastmath={"contract"})(jacobian_kernel)
 
 
 def constants(params: Params) -> np.ndarray:
@@ -116,36 +119,45 @@ def _lu4(A, piv):
 
 
 @nb.njit(cache=True)
-def _solve4(LU, piv, b):
+def _solve4(LU, piv, b, o):
+    """Solve LU x = b[o:o+4] in place (after _lu4)."""
     for k in range(4):
         p = piv[k]
         if p != k:
-            t = b[k]
-            b[k] = b[p]
-            b[p] = t
+            t = b[o + k]
+            b[o + k] = b[o + p]
+            b[o + p] = t
     for i in range(1, 4):
-        s = b[i]
+        s = b[o + i]
         for j in range(i):
-            s -= LU[i, j] * b[j]
-        b[i] = s
+            s -= LU[i, j] * b[o + j]
+        b[o + i] = s
     for i in range(3, -1, -1):
-        s = b[i]
+        s = b[o + i]
         for j in range(i + 1, 4):
-            s -= LU[i, j] * b[j]
-        b[i] = s / LU[i, i]
+            s -= LU[i, j] * b[o + j]
+        b[o + i] = s / LU[i, i]
 
 
 @nb.njit(cache=True)
-def _ros_step(y, u, p, h, gam, a, C, m, J, S, piv, U, ytmp, g, r):
-    """One ROS34PW2 step in place on y (8,)."""
+def _factor(y, u, p, hg, J, S, piv, hJq):
+    """Evaluate J at y; factorise S = I − hγ J_v − (hγ)² J_q; keep hγ J_q."""
     _jac(y, u, p, J)
-    hg = h * gam
-    # S = I − hγ J_v − (hγ)² J_q, J_q = J[4:, :4], J_v = J[4:, 4:]
     for i in range(4):
         for j in range(4):
-            S[i, j] = -hg * J[4 + i, 4 + j] - hg * hg * J[4 + i, j]
+            hJq[i, j] = hg * J[4 + i, j]
+            S[i, j] = -hg * J[4 + i, 4 + j] - hg * hJq[i, j]
         S[i, i] += 1.0
     _lu4(S, piv)
+
+
+@nb.njit(cache=True)
+def _ros_step(y, u, p, hg, a, Ch, m, S, piv, hJq, U, ytmp, g, r):
+    """One ROS34PW2 step in place on y (8,), with the factorisation from _factor.
+
+    Stage s solves (I − hγ J) U_s = hγ (g(y + Σ a_sj U_j) + Σ (c_sj / h) U_j) by
+    blocks: S U_v = r_v + hγ J_q r_q, then U_q = r_q + hγ U_v.
+    """
     for s in range(4):
         for k in range(8):
             acc = y[k]
@@ -153,19 +165,17 @@ def _ros_step(y, u, p, h, gam, a, C, m, J, S, piv, U, ytmp, g, r):
                 acc += a[s, j] * U[j, k]
             ytmp[k] = acc
         _rhs(ytmp, u, p, g)
-        # right side r = hγ (g + Σ c_sj/h U_j); then solve (I − hγ J) U_s = r
         for k in range(8):
             acc = g[k]
             for j in range(s):
-                acc += C[s, j] / h * U[j, k]
+                acc += Ch[s, j] * U[j, k]
             r[k] = hg * acc
-        # block solve: U_q = r_q + hγ U_v; S U_v = r_v + hγ J_q r_q
         for i in range(4):
             acc = r[4 + i]
             for j in range(4):
-                acc += hg * J[4 + i, j] * r[j]
+                acc += hJq[i, j] * r[j]
             r[4 + i] = acc
-        _solve4(S, piv, r[4:])
+        _solve4(S, piv, r, 4)
         for i in range(4):
             U[s, i] = r[i] + hg * r[4 + i]
             U[s, 4 + i] = r[4 + i]
@@ -193,10 +203,11 @@ def _rk4_step(y, u, p, h, k1, k2, k3, k4, ytmp):
 
 
 @nb.njit(cache=True)
-def _one(y, u, p, h, nsteps, record, out, method, gam, a, C, m):
+def _one(y, u, p, h, nsteps, record, out, method, gam, a, C, m, jac_every):
     """Integrate one sample; write states at the recorded step indices. Returns ok."""
     J = np.empty((8, 8))
     S = np.empty((4, 4))
+    hJq = np.empty((4, 4))
     piv = np.empty(4, dtype=np.int64)
     U = np.empty((4, 8))
     ytmp = np.empty(8)
@@ -205,6 +216,8 @@ def _one(y, u, p, h, nsteps, record, out, method, gam, a, C, m):
     k2 = np.empty(8)
     k3 = np.empty(8)
     k4 = np.empty(8)
+    Ch = C / h
+    hg = h * gam
     nrec = record.shape[0]
     ri = 0
     while ri < nrec and record[ri] == 0:
@@ -212,7 +225,9 @@ def _one(y, u, p, h, nsteps, record, out, method, gam, a, C, m):
         ri += 1
     for step in range(1, nsteps + 1):
         if method == 0:
-            _ros_step(y, u, p, h, gam, a, C, m, J, S, piv, U, ytmp, g, r)
+            if (step - 1) % jac_every == 0:
+                _factor(y, u, p, hg, J, S, piv, hJq)
+            _ros_step(y, u, p, hg, a, Ch, m, S, piv, hJq, U, ytmp, g, r)
         else:
             _rk4_step(y, u, p, h, g, k2, k3, k4, ytmp)
         finite = True
@@ -230,11 +245,11 @@ def _one(y, u, p, h, nsteps, record, out, method, gam, a, C, m):
 
 
 @nb.njit(cache=True, parallel=True)
-def _batch(y0, u, p, h, nsteps, record, out, ok, method, gam, a, C, m):
+def _batch(y0, u, p, h, nsteps, record, out, ok, method, gam, a, C, m, jac_every):
     n = u.shape[0]
     for i in nb.prange(n):
         y = y0[i].copy()
-        ok[i] = _one(y, u[i], p, h, nsteps, record, out[i], method, gam, a, C, m)
+        ok[i] = _one(y, u[i], p, h, nsteps, record, out[i], method, gam, a, C, m, jac_every)
 
 
 class Rollout:
@@ -263,7 +278,7 @@ def set_threads(n: int | None) -> None:
 
 
 def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
-            fractions=(), method: str = "ros34pw2", full: bool = False):
+            fractions=(), method: str = "ros34pw2", full: bool = False, jac_every: int = 1):
     """Integrate N samples with constant controls over ``duration`` seconds.
 
     Parameters
@@ -287,6 +302,13 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
         stable for h below about 2.8/|λ_fast|; kept for the benchmark).
     full : bool
         Return a :class:`Rollout` (end, fractions, ok) instead of the end states.
+    jac_every : int
+        Re-evaluate the Jacobian every ``jac_every`` steps (default every step).
+        ROS34PW2 is a W-method: it keeps order 3 with any approximation of the
+        Jacobian, and stays stable as long as the stiff joint mode is captured,
+        which a Jacobian from the rollout's start does (the stiff mode depends on
+        the flexion φ − θ, which the damper holds nearly still). The controller's
+        screening uses one Jacobian per rollout (:data:`SCREEN_JAC_EVERY`).
 
     Returns
     -------
@@ -323,6 +345,8 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
         steps = max(1, int(round(DEFAULT_STEPS * duration / 0.02)))
     if int(steps) != steps or steps < 1:
         raise ValueError(f"steps: expected a positive integer, got {steps!r}")
+    if int(jac_every) != jac_every or jac_every < 1:
+        raise ValueError(f"jac_every: expected a positive integer, got {jac_every!r}")
     steps = int(steps)
     rec = []
     for f in fractions:
@@ -337,7 +361,7 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
     ok = np.empty(n, dtype=np.bool_)
     gam, a, C, m = ROS34PW2
     _batch(y0, body_controls(u), constants(params), duration / steps, steps, record, out, ok,
-           _METHODS[method], gam, a, C, m)
+           _METHODS[method], gam, a, C, m, int(jac_every))
     by_slot = {}
     for slot, idx in enumerate(order):
         by_slot[idx] = out[:, slot, :]

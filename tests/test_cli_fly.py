@@ -1,0 +1,67 @@
+"""CLI round trip: fly, read the result file back, plot it."""
+
+import json
+
+import numpy as np
+import pytest
+
+from moth.cli import main
+from moth.io import ResultFileError, load_flight, save_flight
+
+
+def test_fly_read_back_plot(tmp_path, capsys):
+    out = tmp_path / "f.nc"
+    rc = main(["fly", "--treatment", "fs", "--abdomen", "reduced", "--duration", "0.02",
+               "--samples", "40", "--seed", "5", "--out", str(out), "--json"])
+    assert rc == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["group"] == "fs-reduced" and summary["replans"] == 4
+    f = load_flight(out)
+    assert f.params.group == "fs-reduced" and f.seed == 5
+    assert summary["tracking_error_mean"] == pytest.approx(float(np.mean(f.tracking_error)))
+    import xarray as xr
+
+    with xr.open_dataset(out, engine="h5netcdf") as ds:
+        assert ds["states"].attrs["units"].startswith("cm")
+        assert "generated_hash" in ds.attrs and "moth_version" in ds.attrs
+        assert json.loads(ds.attrs["params_json"])["treatment"] == "fs"
+    assert main(["plot", str(out), "--out", str(tmp_path / "f.png")]) == 0
+    assert (tmp_path / "f.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_save_load_is_lossless(tmp_path):
+    from moth.control import fly
+    from moth.model import params
+
+    f = fly(params("ua"), duration=0.01, samples=20, seed=1)
+    g = load_flight(save_flight(f, tmp_path / "x.nc"))
+    for name in ("states", "controls", "predicted", "loss", "work", "cost_of_transport"):
+        np.testing.assert_array_equal(getattr(f, name), getattr(g, name))
+    assert g.params == f.params and g.settings == f.settings
+
+
+def test_corrupt_and_truncated_files_are_named(tmp_path):
+    bad = tmp_path / "bad.nc"
+    bad.write_bytes(b"not a netcdf file")
+    with pytest.raises(ResultFileError, match="bad.nc"):
+        load_flight(bad)
+    from moth.control import fly
+    from moth.model import params
+
+    good = save_flight(fly(params(), duration=0.01, samples=10), tmp_path / "good.nc")
+    data = good.read_bytes()
+    trunc = tmp_path / "trunc.nc"
+    trunc.write_bytes(data[: len(data) // 2])
+    with pytest.raises(ResultFileError, match="trunc.nc"):
+        load_flight(trunc)
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["--samples", "0"], "samples"),
+    (["--horizon", "0"], "horizon"),
+    (["--execute", "2"], "execute"),
+    (["--treatment", "xx"], "treatment"),
+])
+def test_fly_bad_options(argv, match, capsys):
+    assert main(["fly", "--duration", "0.01", *argv]) == 2
+    assert match in capsys.readouterr().err

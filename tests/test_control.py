@@ -1,0 +1,124 @@
+"""The sampling flower tracker: reproducibility, divergence handling, bad input."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import moth.control as control
+from moth.control import ControlBox, FlightError, fly, loss
+from moth.goal import goal_state
+from moth.integrate import set_threads
+from moth.model import params
+
+SMALL = {"duration": 0.02, "samples": 60}
+
+
+def _same(a, b):
+    for f in ("times", "states", "controls", "predicted", "loss", "tracking_error", "work",
+              "cost_of_transport"):
+        np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f)
+
+
+def test_same_seed_same_flight_and_other_seed_differs():
+    p = params("fa")
+    a, b = fly(p, seed=3, **SMALL), fly(p, seed=3, **SMALL)
+    _same(a, b)
+    c = fly(p, seed=4, **SMALL)
+    assert not np.array_equal(a.controls, c.controls)
+
+
+def test_one_and_two_threads_fly_the_same():
+    p = params("us", "reduced")
+    set_threads(1)
+    a = fly(p, seed=9, **SMALL)
+    set_threads(2)
+    b = fly(p, seed=9, **SMALL)
+    set_threads(None)
+    _same(a, b)
+
+
+def test_flight_shapes_and_recorded_state_is_the_accurate_one():
+    p = params("fs")
+    f = fly(p, seed=1, **SMALL)
+    n = 4  # 20 ms / 5 ms
+    assert f.states.shape == (n + 1, 8) and f.controls.shape == (n, 4) and f.loss.shape == (n,)
+    np.testing.assert_allclose(np.diff(f.times), 0.005)
+    # Re-integrating the chosen control accurately from each state gives the recorded states.
+    from moth.integrate import rollout
+
+    for k in range(n):
+        r = rollout(f.states[k], f.controls[k:k + 1], 0.02, p, fractions=(0.25,), full=True)
+        np.testing.assert_array_equal(r.at[0.25][0], f.states[k + 1])
+        np.testing.assert_array_equal(r.end[0], f.predicted[k])
+    assert f.loss == pytest.approx(loss(f.predicted, f.goal))
+
+
+def test_underactuated_never_uses_wing_torque():
+    f = fly(params("ua"), seed=2, **SMALL)
+    assert np.all(f.controls[:, 3] == 0.0)
+
+
+def test_winner_is_the_best_of_all_samples_without_screening():
+    """With screen_steps=None every sample is integrated accurately: the winner has the least loss."""
+    p = params("fa")
+    f = fly(p, duration=0.005, samples=40, seed=6, screen_steps=None)
+    rng = np.random.default_rng(np.random.SeedSequence(6, spawn_key=(0,)))
+    u = control.draw_controls(rng, 40, ControlBox(), True)
+    from moth.integrate import rollout
+
+    losses = loss(rollout(f.states[0], u, 0.02, p), goal_state(0.02))
+    np.testing.assert_array_equal(f.controls[0], u[np.argmin(losses)])
+
+
+def test_non_finite_samples_are_never_chosen(monkeypatch):
+    """Samples made to diverge in the screening are never the winner, even if they looked best."""
+    real = control.rollout
+    poisoned = []
+
+    def fake(y0, u, duration, params, steps=None, **kw):
+        out = real(y0, u, duration, params, steps=steps, **kw)
+        if kw.get("full"):
+            return out
+        g = goal_state(0.02)
+        order = np.argsort(loss(out, g))
+        bad = order[:5]  # the five best screened samples "diverge"
+        poisoned.append(u[bad].copy())
+        out = out.copy()
+        out[bad] = np.nan
+        return out
+
+    monkeypatch.setattr(control, "rollout", fake)
+    f = fly(params("fa"), duration=0.005, samples=50, seed=0)
+    assert f.diverged[0] == 5
+    assert not any(np.array_equal(f.controls[0], row) for row in poisoned[0])
+
+
+def test_all_samples_diverging_raises_with_the_flight_so_far():
+    box = ControlBox(F=(1e307, 1e308), tau_abdo=(1e307, 1e308), tau_wing=(1e307, 1e308))
+    with pytest.raises(FlightError, match="diverged") as info:
+        fly(params("fa"), duration=0.02, samples=10, seed=0, box=box)
+    flight = info.value.flight
+    assert flight.complete is False and len(flight.loss) == 0 and flight.states.shape == (1, 8)
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"samples": 0}, "samples"),
+    ({"horizon": 0.0}, "horizon"),
+    ({"horizon": -0.02}, "horizon"),
+    ({"execute": 0.0}, "execute"),
+    ({"execute": 1.5}, "execute"),
+    ({"box": ControlBox(F=(1.0, 1.0))}, r"box\.F: empty range"),
+    ({"box": ControlBox(tau_abdo=(5.0, -5.0))}, r"box\.tau_abdo: empty range"),
+    ({"weights": {"z": 1.0}}, "weights"),
+    ({"duration": -1.0}, "duration"),
+])
+def test_bad_options_name_the_option(kw, match):
+    args = dict(SMALL)
+    args.update(kw)
+    with pytest.raises(ValueError, match=match):
+        fly(params(), **args)
+
+
+def test_control_box_is_a_frozen_dataclass():
+    assert dataclasses.is_dataclass(ControlBox) and ControlBox().F == (0.0, 44300.0)
