@@ -1,0 +1,104 @@
+"""The study report from a tiny study; claim verdict rule; bad input."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from moth import report, sweep
+from moth.model import GROUPS
+
+TINY = {"duration": 0.02, "samples": 20, "screen_steps": 4, "seed": 3, "progress": False}
+
+
+@pytest.fixture(scope="module")
+def tiny_study(tmp_path_factory):
+    out = tmp_path_factory.mktemp("study")
+    sweep.run_sweep(out, runs=2, workers=1, **TINY)
+    return out
+
+
+def test_report_from_tiny_study(tiny_study, capsys):
+    from moth.cli import main
+
+    assert main(["report", str(tiny_study)]) == 0
+    assert "report.md" in capsys.readouterr().out
+    text = (tiny_study / "report.md").read_text()
+    for needle in ("## Settings", "below the paper's scale", "## Kruskal–Wallis",
+                   "## The paper's computational claims", "fig3.png", "figA2_regular.png",
+                   "figA3_reduced.png", "Mann–Whitney", "spin indefinitely", "Fig. 3 caption"):
+        assert needle in text, needle
+    for name in ("fig3.png", "figA2_regular.png", "figA3_reduced.png"):
+        assert (tiny_study / name).stat().st_size > 10_000
+    csv = pd.read_csv(tiny_study / "flights.csv")
+    assert len(csv) == 16 and set(csv.group) == set(GROUPS)
+    assert {"tracking_error_mean", "cost_of_transport_median", "abdomen_turns"} <= set(csv.columns)
+    js = json.loads((tiny_study / "report.json").read_text())
+    assert js["settings"]["runs"] == 2
+    verdicts = [c["verdict"] for c in js["claims"]]
+    assert len(verdicts) == 8 and set(verdicts) <= {"agree", "disagree", "inconclusive"}
+    # 20 ms flights cannot show a full abdomen turn: never "disagree" below 10 s
+    assert js["claims"][5]["verdict"] != "disagree"
+
+
+def test_report_names_corrupt_file(tiny_study, tmp_path):
+    import shutil
+
+    work = tmp_path / "s"
+    shutil.copytree(tiny_study, work)
+    bad = sweep.flight_path(work, "us-reduced", 1)
+    bad.write_bytes(bad.read_bytes()[:500])
+    with pytest.raises(ValueError, match=str(bad)):
+        report.write_report(work)
+
+
+def test_report_bad_input(tmp_path, capsys):
+    from moth.cli import main
+
+    with pytest.raises(FileNotFoundError, match="manifest.json"):
+        report.write_report(tmp_path)
+    assert main(["report", str(tmp_path)]) == 2
+    assert "not a study folder" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="alpha"):
+        report.write_report(tmp_path, alpha=2)
+
+
+def test_pairs_verdict_rule():
+    med = {"a": 1.0, "b": 2.0, "c": 3.0}
+    sig = {frozenset("ab"): 0.5, frozenset("ac"): 0.001, frozenset("bc"): 0.001}
+
+    def pv(x, y):
+        return sig[frozenset((x, y))]
+
+    assert report.pairs_verdict(pv, med, higher=[("c", "a"), ("c", "b")])["verdict"] == "agree"
+    assert report.pairs_verdict(pv, med, higher=[("a", "c")])["verdict"] == "disagree"
+    assert report.pairs_verdict(pv, med, higher=[("b", "a")])["verdict"] == "inconclusive"
+    assert report.pairs_verdict(pv, med, same=[("a", "b")])["verdict"] == "agree"
+    assert report.pairs_verdict(pv, med, same=[("b", "c")])["verdict"] == "disagree"
+    assert report.pairs_verdict(pv, med, higher=[("z", "a")])["verdict"] == "inconclusive"
+
+
+def test_claims_on_made_up_data():
+    # Groups separated by construction: fa/fs-regular lowest, us-reduced as low, others higher.
+    rng = np.random.default_rng(0)
+    low = {"fa-regular", "fs-regular", "us-reduced"}
+    rows = []
+    for g in GROUPS:
+        for r in range(40):
+            te = rng.normal(1.0 if g in low else 3.0, 0.1)
+            cot = rng.normal(1.0 if g in {"fa-regular", "fs-regular"} else 5.0, 0.1)
+            if g in ("fa-reduced", "fs-reduced"):
+                cot += 1.0
+            rows.append({"group": g, "treatment": g.split("-")[0], "abdomen": g.split("-")[1],
+                         "run": r, "complete": True, "tracking_error_mean": te,
+                         "tracking_error_median": te, "cost_of_transport_mean": cot,
+                         "cost_of_transport_median": cot,
+                         "abdomen_turns": 3.0 if g.startswith("u") else 0.1,
+                         "abdomen_full_turn": g.startswith("u"), "abdomen_rate_rad_s": 1.0})
+    an = report.analyse(pd.DataFrame(rows))
+    cl = {c["claim"].split(")")[0] + ")": c["verdict"] for c in report.claims(an, duration=10.0)}
+    assert cl["(1a)"] == "agree" and cl["(1b)"] == "agree" and cl["(1c)"] == "agree"
+    assert cl["(2)"] == "agree" and cl["(3a)"] == "agree" and cl["(3b)"] == "agree"
