@@ -30,7 +30,8 @@ check-generated: $(STAMP)
 	$(PY) -m derive --check generated
 
 test: $(STAMP)
-	$(PY) -m pytest -q -n $(JOBS) --dist loadfile
+	$(PY) -m pytest -q -n $(JOBS) --dist loadfile tests
+	$(PY) -m pytest -q --nbmake notebooks
 
 demo: $(STAMP)
 	$(PY) scripts/demo.py --out demo-out
