@@ -23,8 +23,18 @@ import numpy as np
 
 from moth.model import GROUPS
 
-__all__ = ["spin", "flight_row", "flight_table", "kruskal", "dunn", "letters", "mannwhitney",
-           "best_set", "METRICS", "COLUMNS"]
+__all__ = [
+    "COLUMNS",
+    "METRICS",
+    "best_set",
+    "dunn",
+    "flight_row",
+    "flight_table",
+    "kruskal",
+    "letters",
+    "mannwhitney",
+    "spin",
+]
 
 #: Per-flight metric columns of :func:`flight_table` and what they are.
 METRICS = {

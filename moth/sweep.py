@@ -53,8 +53,17 @@ import numpy as np
 from moth import __version__
 from moth.model import GROUPS
 
-__all__ = ["SweepResult", "Task", "flight_path", "flight_seed", "plan", "run_sweep",
-           "read_manifest", "PAPER_SCALE", "STUDY_KEYS"]
+__all__ = [
+    "PAPER_SCALE",
+    "STUDY_KEYS",
+    "SweepResult",
+    "Task",
+    "flight_path",
+    "flight_seed",
+    "plan",
+    "read_manifest",
+    "run_sweep",
+]
 
 #: The paper's scale (Fig. 3 caption, Methods).
 PAPER_SCALE = {"runs": 40, "duration": 10.0, "samples": 2500}

@@ -102,3 +102,14 @@ def test_claims_on_made_up_data():
     cl = {c["claim"].split(")")[0] + ")": c["verdict"] for c in report.claims(an, duration=10.0)}
     assert cl["(1a)"] == "agree" and cl["(1b)"] == "agree" and cl["(1c)"] == "agree"
     assert cl["(2)"] == "agree" and cl["(3a)"] == "agree" and cl["(3b)"] == "agree"
+
+
+def test_walkthrough_notebook_committed_without_outputs():
+    """The notebook is executed in CI (pytest --nbmake notebooks/); its outputs stay out of git."""
+    import pathlib
+
+    nb = json.loads((pathlib.Path(__file__).parents[1] / "notebooks" / "walkthrough.ipynb")
+                    .read_text())
+    code = [c for c in nb["cells"] if c["cell_type"] == "code"]
+    assert code and all(not c.get("outputs") and c.get("execution_count") is None for c in code)
+    assert not any("import derive" in "".join(c["source"]) for c in code)

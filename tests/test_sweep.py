@@ -111,7 +111,7 @@ def test_corrupt_and_truncated_files_named_and_reflown(serial, tmp_path):
 
 
 def test_failed_flight_saved_and_not_retried(tmp_path, monkeypatch):
-    import moth.control as control
+    from moth import control
 
     real = control.fly
 
@@ -148,7 +148,7 @@ def test_sigkill_then_resume(tmp_path):
     before = len(list((out / "flights").glob("*/run-*.nc")))
     assert 1 <= before <= 8
     (out / "flights" / "fa-regular" / ".run-003.nc.zzz.tmp").write_bytes(b"half")  # as if killed
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    done = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     files = sorted((out / "flights").glob("*/run-*.nc"))
     assert len(files) == 8 and not list((out / "flights").glob("*/.*.tmp"))
