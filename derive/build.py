@@ -5,7 +5,6 @@ from __future__ import annotations
 import difflib
 import hashlib
 import pathlib
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -17,9 +16,9 @@ from derive.kernelform import Hoister, expand_sum_angles
 from derive.lagrange import equations_of_motion, first_order, state_jacobian
 from derive.linear import linearize
 from derive.model import control_efforts, dissipation, drag_efforts, kinetic_coenergy, potential
-from derive.symbols import PARAMS, U_BODY, P, Q, QD, STATE, U
+from derive.symbols import PARAMS, QD, STATE, U_BODY, P, Q, U
 
-__all__ = ["source_hash", "build", "write", "check"]
+__all__ = ["build", "check", "source_hash", "write"]
 
 DERIVE_DIR = pathlib.Path(__file__).resolve().parent
 

@@ -18,13 +18,13 @@ import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
 from sympy.printing.pycode import PythonCodePrinter
 
-__all__ = ["Arg", "Output", "Function", "emit_function", "count_ops"]
+__all__ = ["Arg", "Function", "Output", "count_ops", "emit_function"]
 
 
 class _PowMixin:
     """Small integer powers as products, negative ones as divisions."""
 
-    def _print_Pow(self, expr, rational=False):  # noqa: N802 (SymPy API)
+    def _print_Pow(self, expr, rational=False):
         b, e = expr.as_base_exp()
         if e.is_Integer and 2 <= int(e) <= 4:
             base = self.parenthesize(b, sp.printing.precedence.PRECEDENCE["Mul"])
@@ -102,7 +102,7 @@ def _cse(fn: Function):
     for out in fn.outputs:
         flat.extend(list(out.value))
     syms = sp.numbered_symbols("_t")
-    repl, reduced = sp.cse(flat, symbols=syms, order="canonical", optimizations="basic")
+    repl, reduced = sp.cse(flat, symbols=syms, order="canonical", optimizations=None)
     return repl, reduced
 
 

@@ -16,7 +16,7 @@ import sympy as sp
 
 from derive.symbols import P
 
-__all__ = ["expand_sum_angles", "Hoister"]
+__all__ = ["Hoister", "expand_sum_angles"]
 
 _PSET = frozenset(P.values())
 
@@ -32,6 +32,7 @@ class Hoister:
 
     def __init__(self):
         self.table: dict = {}
+        self._memo: dict = {}
 
     def _const(self, e):
         if e not in self.table:
@@ -39,20 +40,24 @@ class Hoister:
         return self.table[e]
 
     def __call__(self, e):
+        if e not in self._memo:
+            self._memo[e] = self._hoist(e)
+        return self._memo[e]
+
+    def _hoist(self, e):
         if e in _PSET:
             return self._const(e)
         if e.is_Atom:
             return e
         fs = e.free_symbols
-        if fs and fs <= _PSET:
+        if fs <= _PSET:
             return self._const(e)
-        args = [self(a) for a in e.args]
         if isinstance(e, (sp.Add, sp.Mul)):
             const = [a for a in e.args if a.free_symbols and a.free_symbols <= _PSET]
             if len(const) >= 2:
                 rest = [self(a) for a in e.args if a not in const]
                 return e.func(self._const(e.func(*const)), *rest)
-        return e.func(*args)
+        return e.func(*[self(a) for a in e.args])
 
     @property
     def symbols(self):

@@ -12,9 +12,9 @@ M_ij = ∂²T*/∂q̇_i∂q̇_j and f collects everything else. The first-order 
 import sympy as sp
 
 from derive.model import dissipation, efforts, kinetic_coenergy, potential
-from derive.symbols import Q, QD, STATE
+from derive.symbols import QD, STATE, Q
 
-__all__ = ["equations_of_motion", "accelerations", "first_order", "state_jacobian"]
+__all__ = ["accelerations", "equations_of_motion", "first_order", "state_jacobian"]
 
 
 def equations_of_motion(frame="polar"):
@@ -53,7 +53,7 @@ def accelerations(M, f):
     A_inv = sp.diag(*[1 / A[i, i] for i in range(2)])
     schur = (J - Bm.T * A_inv * Bm).applyfunc(sp.trigsimp)
     rhs_angles = f[2:, :] - Bm.T * A_inv * f[:2, :]
-    det = sp.factor(sp.trigsimp(schur.det()))
+    det = sp.factor(schur.det())
     adj = schur.adjugate()
     angles = (adj * rhs_angles) / det
     trans = A_inv * (f[:2, :] - Bm * angles)

@@ -10,7 +10,7 @@ not part of K; the runtime documents how it treats a non-equilibrium pose.
 
 import sympy as sp
 
-from derive.symbols import Q, QD, U
+from derive.symbols import QD, Q, U
 
 __all__ = ["linearize"]
 

@@ -21,10 +21,17 @@ Conventions (see ``shared/paper/NOTES.md``):
 
 import sympy as sp
 
-from derive.symbols import U_BODY, P, Q, QD, U
+from derive.symbols import QD, U_BODY, P, Q, U
 
-__all__ = ["positions", "kinetic_coenergy", "potential", "dissipation", "efforts",
-           "drag_efforts", "control_efforts"]
+__all__ = [
+    "control_efforts",
+    "dissipation",
+    "drag_efforts",
+    "efforts",
+    "kinetic_coenergy",
+    "positions",
+    "potential",
+]
 
 x, y, th, ph = Q
 xd, yd, thd, phd = QD

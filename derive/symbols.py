@@ -9,7 +9,7 @@ entries in this order.
 
 import sympy as sp
 
-__all__ = ["Q", "QD", "QDD", "U", "U_BODY", "PARAMS", "STATE", "P"]
+__all__ = ["PARAMS", "QD", "QDD", "STATE", "U_BODY", "P", "Q", "U"]
 
 _R = {"real": True}
 

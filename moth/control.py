@@ -41,7 +41,7 @@ from moth import metrics
 from moth.integrate import DEFAULT_STEPS, SCREEN_JAC_EVERY, SCREEN_STEPS, rollout
 from moth.model import Params
 
-__all__ = ["ControlBox", "WEIGHTS", "Flight", "FlightError", "fly", "loss", "draw_controls"]
+__all__ = ["WEIGHTS", "ControlBox", "Flight", "FlightError", "draw_controls", "fly", "loss"]
 
 #: Loss weights of Table A3, by state variable (NOTES.md). φ and φ̇ are not penalised.
 WEIGHTS = {"x": 1e9, "y": 1e10, "theta": 1e10, "xd": 1e-5, "yd": 1e-5, "thetad": 1e8}
@@ -61,7 +61,7 @@ class ControlBox:
     tau_abdo: tuple = (-1e5, 1e5)
     tau_wing: tuple = (-1e5, 1e5)
 
-    def validated(self) -> "ControlBox":
+    def validated(self) -> ControlBox:
         for name in ("F", "alpha", "tau_abdo", "tau_wing"):
             lo_hi = getattr(self, name)
             try:
@@ -134,7 +134,7 @@ class Flight:
         te = metrics.summary(self.tracking_error)
         cot = metrics.summary(self.cost_of_transport)
         return {
-            "group": self.params.group, "seed": self.seed, "replans": int(len(self.loss)),
+            "group": self.params.group, "seed": self.seed, "replans": len(self.loss),
             "tracking_error_mean": te["mean"], "tracking_error_median": te["median"],
             "cost_of_transport_mean": cot["mean"], "cost_of_transport_median": cot["median"],
             "cost_of_transport_nonfinite": cot["n_nonfinite"],

@@ -24,7 +24,7 @@ from moth.generated import dynamics as _dyn
 from moth.generated import energy as _energy
 from moth.model import Params
 
-__all__ = ["rhs", "jacobian", "mass_matrix", "forcing", "energy", "power", "as_array"]
+__all__ = ["as_array", "energy", "forcing", "jacobian", "mass_matrix", "power", "rhs"]
 
 
 def as_array(a, n: int, name: str) -> np.ndarray:

@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-__all__ = ["FREQUENCIES", "amplitudes", "y_goal", "yd_goal", "goal_state"]
+__all__ = ["FREQUENCIES", "amplitudes", "goal_state", "y_goal", "yd_goal"]
 
 #: Table A1 frequencies [Hz] (primes / 10).
 FREQUENCIES = (0.2, 0.3, 0.5, 0.7, 1.1, 1.7, 2.9, 4.3, 7.9, 13.7, 19.9)

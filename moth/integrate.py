@@ -27,11 +27,21 @@ import os
 import numba as nb
 import numpy as np
 
+from moth.generated import SOURCE_HASH, SYMPY_VERSION
 from moth.generated.kernels import N_CONSTANTS, constants_kernel, jacobian_kernel, rhs_kernel
 from moth.model import Params
 
-__all__ = ["rollout", "Rollout", "ROS34PW2", "DEFAULT_STEPS", "SCREEN_STEPS", "SCREEN_JAC_EVERY",
-           "set_threads", "constants", "body_controls"]
+__all__ = [
+    "DEFAULT_STEPS",
+    "ROS34PW2",
+    "SCREEN_JAC_EVERY",
+    "SCREEN_STEPS",
+    "Rollout",
+    "body_controls",
+    "constants",
+    "rollout",
+    "set_threads",
+]
 
 #: Steps per 20 ms horizon for the accurate setting (h = 50 µs).
 DEFAULT_STEPS = 400
@@ -39,6 +49,21 @@ DEFAULT_STEPS = 400
 SCREEN_STEPS = 10
 #: Jacobian updates in the screening setting: once per rollout (see :func:`rollout`).
 SCREEN_JAC_EVERY = 10
+
+def _cache_dir() -> str:
+    """numba's on-disk cache for this module, one folder per version of the generated code.
+
+    numba keys a cached function on its own source file only, so a caller
+    compiled against old generated kernels would be reused after ``make derive``.
+    A folder per generated-code hash makes that impossible.
+    """
+    base = (os.environ.get("MOTH_CACHE_DIR") or nb.config.CACHE_DIR
+            or os.path.join(os.path.expanduser("~"), ".cache", "moth-numba"))
+    return os.path.join(base, f"{SOURCE_HASH[:16]}-sympy{SYMPY_VERSION}")
+
+
+_PREVIOUS_CACHE_DIR = nb.config.CACHE_DIR
+nb.config.CACHE_DIR = _cache_dir()  # read when each cached function below is decorated
 
 _rhs = nb.njit(cache=True, fastmath={"contract"})(rhs_kernel)
 _jac = nb.njit(cache=True, fastmath={"contract"})(jacobian_kernel)
@@ -371,6 +396,8 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
     at = {f: by_slot[i] for i, f in enumerate(fractions)}
     return Rollout(end, at, ok)
 
+
+nb.config.CACHE_DIR = _PREVIOUS_CACHE_DIR
 
 if os.environ.get("MOTH_THREADS"):
     set_threads(int(os.environ["MOTH_THREADS"]))

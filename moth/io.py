@@ -8,6 +8,7 @@ folder, then renamed, so a crash never leaves a half-written result.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import pathlib
@@ -18,7 +19,7 @@ import numpy as np
 from moth import __version__
 from moth.generated import SOURCE_HASH
 
-__all__ = ["save_flight", "load_flight", "atomic_write", "ResultFileError"]
+__all__ = ["ResultFileError", "atomic_output", "atomic_write", "load_flight", "save_flight"]
 
 _STATE = ["x", "y", "theta", "phi", "xd", "yd", "thetad", "phid"]
 _STATE_UNITS = "cm, cm, rad, rad, cm/s, cm/s, rad/s, rad/s"
@@ -29,22 +30,40 @@ class ResultFileError(ValueError):
     """A result file that is missing, truncated, corrupt or not a moth flight."""
 
 
-def atomic_write(path, write) -> pathlib.Path:
-    """Call ``write(tmp_path)`` on a temporary file next to ``path``, then rename it to ``path``."""
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+@contextlib.contextmanager
+def atomic_output(path):
+    """Yield a temporary path beside ``path``; move it into place on success.
+
+    The temporary file lives in the same folder (so :func:`os.replace` is
+    atomic), keeps the suffix (so writers that infer a format from it still
+    work) and gets ordinary permissions (mkstemp's are 0600). On error it is
+    removed and ``path`` is left untouched.
+    """
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix or ".tmp",
+                               dir=path.parent)
     os.close(fd)
+    os.chmod(tmp, 0o666 & ~_umask())
     try:
-        write(pathlib.Path(tmp))
+        yield pathlib.Path(tmp)
         os.replace(tmp, path)
     except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
+        pathlib.Path(tmp).unlink(missing_ok=True)
         raise
-    return path
+
+
+def atomic_write(path, write) -> pathlib.Path:
+    """Call ``write(tmp_path)`` on a temporary file next to ``path``, then rename it to ``path``."""
+    with atomic_output(path) as tmp:
+        write(tmp)
+    return pathlib.Path(path)
 
 
 def _dataset(flight):

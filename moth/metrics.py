@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["tracking_error", "work", "cost_of_transport", "summary"]
+__all__ = ["cost_of_transport", "summary", "tracking_error", "work"]
 
 
 def tracking_error(end, goal, body_length: float) -> np.ndarray:

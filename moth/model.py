@@ -17,14 +17,21 @@ from __future__ import annotations
 import dataclasses
 import math
 import pathlib
-import tomllib
 
 import numpy as np
+import tomllib
 
 from moth.generated import PARAM_NAMES
 
-__all__ = ["Params", "params", "TREATMENTS", "ABDOMENS", "GROUPS", "spheroid_mass",
-           "spheroid_inertia"]
+__all__ = [
+    "ABDOMENS",
+    "GROUPS",
+    "TREATMENTS",
+    "Params",
+    "params",
+    "spheroid_inertia",
+    "spheroid_mass",
+]
 
 #: Treatments of Fig. 1: (wing torque sampled?, force point at the head-thorax centre?).
 TREATMENTS = {
@@ -145,21 +152,21 @@ class Params:
         return spheroid_mass(self.rho2 * self.abdomen_scale, self.a2, self.b2)
 
     @property
-    def I1(self) -> float:  # noqa: N802
+    def I1(self) -> float:
         """Head-thorax moment of inertia about its centre [g·cm²]."""
         if self.I1_override is not None:
             return self.I1_override
         return spheroid_inertia(self.m1, self.a1, self.b1, self.inertia_formula)
 
     @property
-    def I2(self) -> float:  # noqa: N802
+    def I2(self) -> float:
         """Abdomen moment of inertia about its centre [g·cm²]."""
         if self.I2_override is not None:
             return self.I2_override
         return spheroid_inertia(self.m2, self.a2, self.b2, self.inertia_formula)
 
     @property
-    def L3(self) -> float:  # noqa: N802
+    def L3(self) -> float:
         """Joint to the wing-force point [cm]: L1 (fa, ua) or L3_shifted (fs, us)."""
         if self.L3_override is not None:
             return self.L3_override
@@ -204,7 +211,7 @@ class Params:
             d[name] = getattr(self, name)
         return d
 
-    def replace(self, **overrides) -> "Params":
+    def replace(self, **overrides) -> Params:
         """A copy with some fields changed, validated like :func:`params`."""
         return _validated(dataclasses.replace(self, **_translate(overrides)))
 

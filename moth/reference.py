@@ -14,7 +14,7 @@ from scipy.integrate import solve_ivp
 from moth.integrate import _jac, _rhs, body_controls, constants
 from moth.model import Params
 
-__all__ = ["reference_rollout", "SCALE", "scaled_error"]
+__all__ = ["SCALE", "reference_rollout", "scaled_error"]
 
 #: Per-component error scale: 1 cm, 1 rad, 100 cm/s, 100 rad/s.
 SCALE = np.array([1.0, 1.0, 1.0, 1.0, 100.0, 100.0, 100.0, 100.0])

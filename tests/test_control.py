@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-import moth.control as control
+from moth import control
 from moth.control import ControlBox, FlightError, fly, loss
 from moth.goal import goal_state
 from moth.integrate import set_threads

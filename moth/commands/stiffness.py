@@ -54,7 +54,7 @@ def run(args) -> int:
     import json
     from pathlib import Path
 
-    from moth.commands.tracks import atomic_output
+    from moth.io import atomic_output
     from moth.stiffness import ABDOMEN_INERTIA, analyse_directory, plot_fit
 
     inertia = ABDOMEN_INERTIA if args.inertia is None else args.inertia

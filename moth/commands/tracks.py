@@ -15,12 +15,11 @@ both) only the ``.h5`` is read. Writes ``metrics.csv`` (one row per track),
 
 from __future__ import annotations
 
-import os
-import tempfile
-from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["HELP", "METRICS", "NAME", "add_arguments", "atomic_output", "find_tracks", "run"]
+from moth.io import atomic_output
+
+__all__ = ["HELP", "METRICS", "NAME", "add_arguments", "find_tracks", "run"]
 
 NAME = "tracks"
 HELP = "path metrics of DeepLabCut tracks and a two-group Wilcoxon comparison"
@@ -35,25 +34,6 @@ METRICS = (
     "spectral_intercept",
     "duration",
 )
-
-
-@contextmanager
-def atomic_output(path):
-    """Yield a temporary path beside ``path``; move it into place on success.
-
-    The temporary file lives in the same folder (so :func:`os.replace` is
-    atomic) and keeps the suffix (so writers that infer a format still work).
-    On error it is removed and ``path`` is left untouched.
-    """
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
-    os.close(fd)
-    try:
-        yield Path(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def add_arguments(parser) -> None:
