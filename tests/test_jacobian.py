@@ -163,19 +163,14 @@ def test_linearization_at_rest_pose_has_spring_and_damper():
 def kernel_functions(pv):
     """(rhs(y, u), jac(y, u)) for one sample through the single-sample kernels.
 
-    Supports the kernels' two interfaces seen in the tree: (state, u, p, out) and
-    the hoisted form constants_kernel(p) → c, (state, u_b, c, out) with body-frame
-    controls u_b = (F cos α, F sin α, τ_abdo, τ_wing).
+    The kernels take constants_kernel(p) → c and body-frame controls
+    u_b = (F cos α, F sin α, τ_abdo, τ_wing).
     """
-    if hasattr(kernels, "constants_kernel"):
-        c = np.full(kernels.N_CONSTANTS, np.nan)
-        kernels.constants_kernel(pv, c)
+    c = np.full(kernels.N_CONSTANTS, np.nan)
+    kernels.constants_kernel(pv, c)
 
-        def prep(u):
-            return np.array([u[0] * np.cos(u[1]), u[0] * np.sin(u[1]), u[2], u[3]]), c
-    else:
-        def prep(u):
-            return np.asarray(u, dtype=float), pv
+    def prep(u):
+        return np.array([u[0] * np.cos(u[1]), u[0] * np.sin(u[1]), u[2], u[3]]), c
 
     def rhs(y, u):
         ub, k = prep(u)
