@@ -4,24 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from sampling import random_samples
 
 from moth import dynamics
 from moth.model import params
 
 
 def _samples(seed, n):
-    rng = np.random.default_rng(seed)
-    y = np.column_stack([
-        rng.uniform(-5, 5, n), rng.uniform(-5, 5, n),
-        rng.uniform(-2 * np.pi, 2 * np.pi, n), rng.uniform(-2 * np.pi, 2 * np.pi, n),
-        rng.uniform(-300, 300, n), rng.uniform(-300, 300, n),
-        rng.uniform(-300, 300, n), rng.uniform(-300, 300, n),
-    ])
-    u = np.column_stack([
-        rng.uniform(0, 44300, n), rng.uniform(0, 2 * np.pi, n),
-        rng.uniform(-1e5, 1e5, n), rng.uniform(-1e5, 1e5, n),
-    ])
-    return y, u
+    return random_samples(seed, n)
 
 
 @pytest.fixture(scope="module")

@@ -11,6 +11,7 @@ import math
 import numpy as np
 import pytest
 from moth.generated import kernels
+from sampling import random_samples
 from scipy.integrate import solve_ivp
 
 from moth import dynamics
@@ -65,18 +66,7 @@ def test_conservative_motion_keeps_energy(abdomen):
 
 
 def _samples(seed, n):
-    rng = np.random.default_rng(seed)
-    y = np.column_stack([
-        rng.uniform(-5, 5, n), rng.uniform(-5, 5, n),
-        rng.uniform(-2 * np.pi, 2 * np.pi, n), rng.uniform(-2 * np.pi, 2 * np.pi, n),
-        rng.uniform(-300, 300, n), rng.uniform(-300, 300, n),
-        rng.uniform(-300, 300, n), rng.uniform(-300, 300, n),
-    ])
-    u = np.column_stack([
-        rng.uniform(0, 44300, n), rng.uniform(0, 2 * np.pi, n),
-        rng.uniform(-1e5, 1e5, n), rng.uniform(-1e5, 1e5, n),
-    ])
-    return y, u
+    return random_samples(seed, n)
 
 
 def _grad_energy(y, p):

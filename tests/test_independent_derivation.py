@@ -25,6 +25,7 @@ import numpy as np
 import pytest
 import sympy as sp
 import sympy.physics.mechanics as me
+from sampling import random_samples
 
 from moth import dynamics
 from moth.model import params
@@ -105,18 +106,7 @@ def _reference():
 
 def _samples(seed: int, n: int = N_SAMPLES):
     """Random states and controls from the controller's box."""
-    rng = np.random.default_rng(seed)
-    y = np.column_stack([
-        rng.uniform(-20, 20, n), rng.uniform(-20, 20, n),
-        rng.uniform(-2 * np.pi, 2 * np.pi, n), rng.uniform(-2 * np.pi, 2 * np.pi, n),
-        rng.uniform(-300, 300, n), rng.uniform(-300, 300, n),
-        rng.uniform(-300, 300, n), rng.uniform(-300, 300, n),
-    ])
-    u = np.column_stack([
-        rng.uniform(0, 44300, n), rng.uniform(0, 2 * np.pi, n),
-        rng.uniform(-1e5, 1e5, n), rng.uniform(-1e5, 1e5, n),
-    ])
-    return y, u
+    return random_samples(seed, n, position=20.0)
 
 
 def _reference_eval(y, u, p):

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from moth.generated import kernels
 from moth.generated import linear as glinear
+from sampling import random_samples
 
 from moth import dynamics
 from moth.model import params
@@ -20,18 +21,7 @@ RTOL = 1e-6
 
 
 def _samples(seed, n):
-    rng = np.random.default_rng(seed)
-    y = np.column_stack([
-        rng.uniform(-5, 5, n), rng.uniform(-5, 5, n),
-        rng.uniform(-2 * np.pi, 2 * np.pi, n), rng.uniform(-2 * np.pi, 2 * np.pi, n),
-        rng.uniform(-300, 300, n), rng.uniform(-300, 300, n),
-        rng.uniform(-300, 300, n), rng.uniform(-300, 300, n),
-    ])
-    u = np.column_stack([
-        rng.uniform(0, 44300, n), rng.uniform(0, 2 * np.pi, n),
-        rng.uniform(-1e5, 1e5, n), rng.uniform(-1e5, 1e5, n),
-    ])
-    return y, u
+    return random_samples(seed, n)
 
 
 def _steps(a, angle_like):
