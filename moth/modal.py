@@ -34,6 +34,12 @@ operating point reports q̈₀.
 Units are CGS throughout: cm, g, s, dyn, dyn·cm, rad; frequencies in Hz unless
 a name says ``rad_s``.
 
+This module holds the analysis only: operating point, linear model, undamped
+and damped modes, frequency response, sensitivity and the JSON-ready
+:func:`report`. The readable text table of a report is in
+:mod:`moth.modal_text` (:func:`~moth.modal_text.format_report`); the figures
+(mode shapes, pole map, Bode plot) are in :mod:`moth.modal_figures`.
+
 Examples
 --------
 >>> from moth.model import params
@@ -54,7 +60,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
-import pathlib
 
 import numpy as np
 import scipy.linalg
@@ -77,17 +82,13 @@ __all__ = [
     "UndampedModes",
     "bode",
     "damped_modes",
-    "format_report",
     "linear_model",
     "modes_of",
     "operating_point",
-    "plot_modes",
-    "plot_poles",
     "report",
     "sensitivity",
     "state_space",
     "undamped_modes",
-    "write_figures",
 ]
 
 #: The lowest fundamental frequency the paper reports [Hz] (appendix, after A.37).
@@ -635,7 +636,11 @@ def bode(lm: LinearModel, input: str = "tau_abdo", output: str = "theta",
     G = np.asarray(resp.complex).reshape(-1)
     mag = np.abs(G)
     phase = np.unwrap(np.angle(G))
-    fig = _bode_figure(omega, mag, phase, input, output, lm) if plot else None
+    fig = None
+    if plot:
+        from moth.modal_figures import _bode_figure
+
+        fig = _bode_figure(omega, mag, phase, input, output, lm)
     return BodeResult(input=input, output=output, omega=omega, magnitude=mag, phase=phase,
                       figure=fig)
 
@@ -843,213 +848,3 @@ def report(params: Params | None = None, theta: float = PAPER_POSE[0],
         "sensitivity": (sensitivity(p, theta, phi) if include_sensitivity else []),
     }
     return _json_safe(rep)
-
-
-def _fmt_hz(f, kind) -> str:
-    if f is None:
-        return "-"
-    if kind == "unstable":
-        return f"{abs(f):.3f}i (unstable)"
-    if kind == "rigid":
-        return "0 (rigid)"
-    if kind == "complex":
-        return f"{f:.3f} (complex w^2)"
-    return f"{f:.3f}"
-
-
-def format_report(rep: dict) -> str:
-    """A readable text table of a :func:`report` dict."""
-    p = rep["params"]
-    lines = [
-        f"Modal analysis ({p['treatment']}-{p['abdomen']}, K convention: {rep['k_convention']})",
-        "",
-        (f"  project: lowest nonzero undamped frequency "
-         f"{_fmt_hz(rep['lowest_nonzero_hz'], rep['lowest_nonzero_kind'])} Hz"
-         f"    paper: {rep['paper_hz']:.2f} Hz"),
-        "",
-        "  undamped modes (K v = w^2 M v), shapes mass-normalised:",
-        f"    {'#':>2} {'f [Hz]':>20} {'w^2 [1/s^2]':>14}   shape (x, y, theta, phi)",
-    ]
-    shapes = np.array(rep["mode_shapes"], dtype=object)
-    for k, (f, kind, w2) in enumerate(zip(rep["frequencies_hz"], rep["kinds"], rep["omega2"])):
-        col = shapes[:, k] if shapes.ndim == 2 else shapes[:, k, 0]
-        shp = ", ".join(f"{float(c):+.3f}" for c in col)
-        gen = "  generalized eigenvector" if rep.get("generalized", [False] * 4)[k] else ""
-        lines.append(f"    {k:>2} {_fmt_hz(f, kind):>20} {w2:>14.4g}   ({shp}){gen}")
-    if rep["defective"]:
-        lines.append("    note: the zero eigenvalue is defective (Jordan block): the "
-                     "generalized shape is a neutral mode whose drift grows in time")
-    lines += ["", "  damped poles (python-control damp):",
-              f"    {'pole [1/s]':>28} {'wn [Hz]':>12} {'zeta':>10}"]
-    d = rep["damped"]
-    for (re, im), wn, z in zip(d["poles"], d["natural_frequencies_hz"], d["damping_ratios"]):
-        zs = "-" if z is None else f"{z:.4g}"
-        lines.append(f"    {re:>13.5g} {im:+13.5g}j {wn:>12.4g} {zs:>10}")
-    lines += ["", "  matrices at the operating point (rows/cols x, y, theta, phi):"]
-    for name in ("M", "C", "K"):
-        for r, row in enumerate(rep[name]):
-            head = f"    {name} =" if r == 0 else "       "
-            lines.append(head + " [" + "  ".join(f"{v:>11.5g}" for v in row) + "]")
-    lines += ["", "  assumptions:"]
-    for k, v in rep["assumptions"].items():
-        lines.append(f"    {k}: {v}")
-    if rep["sensitivity"]:
-        lines += ["", ("  sensitivity of the lowest nonzero undamped frequency (paper: "
-                       f"{rep['paper_hz']:.2f} Hz):"),
-                  (f"    {'variant':<20} {'abdomen':<8} {'inertia':<9} {'kappa x':>7} "
-                   f"{'thrust':<6} {'lowest [Hz]':>20}   all [Hz]")]
-        for row in rep["sensitivity"]:
-            allf = ", ".join(_fmt_hz(f, k).replace(" (rigid)", "").replace(" (unstable)", "")
-                             for f, k in zip(row["frequencies_hz"], row["kinds"]))
-            lines.append(
-                f"    {row['variant']:<20} {row['abdomen']:<8} {row['inertia_formula']:<9} "
-                f"{row['kappa_factor']:>7g} {row['thrust']!s:<6} "
-                f"{_fmt_hz(row['lowest_nonzero_hz'], row['lowest_nonzero_kind']):>20}   "
-                f"{allf}")
-    return "\n".join(lines) + "\n"
-
-
-# -- figures --------------------------------------------------------------------
-def _new_figure(**kw):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(**kw)
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def _draw_moth(ax, p: Params, q, **style):
-    from matplotlib.patches import Ellipse
-
-    x, y, th, ph = q
-    c1 = (x + p.L1 * math.cos(th), y + p.L1 * math.sin(th))
-    c2 = (x + p.L2 * math.cos(ph), y + p.L2 * math.sin(ph))
-    for c, a, b, ang in ((c1, p.a1, p.b1, th), (c2, p.a2, p.b2, ph)):
-        ax.add_patch(Ellipse(c, 2 * a, 2 * b, angle=math.degrees(ang), fill=False, **style))
-    ax.plot([c1[0], x, c2[0]], [c1[1], y, c2[1]], marker="o", ms=2.5, lw=1.0,
-            color=style.get("edgecolor", "k"), alpha=style.get("alpha", 1.0))
-
-
-def plot_modes(lm: LinearModel, modes: UndampedModes | None = None, amplitude: float = 0.35):
-    """Mode shapes: both bodies drawn at the pose and at ± the scaled mode shape.
-
-    Parameters
-    ----------
-    lm : LinearModel
-    modes : UndampedModes, optional
-        Default ``undamped_modes(lm)``.
-    amplitude : float
-        Each shape is scaled so that its largest entry, with translations divided
-        by the body length L1 + L2 [cm], equals ``amplitude`` [rad].
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    modes = undamped_modes(lm) if modes is None else modes
-    p, q0 = lm.params, lm.op.state[:4]
-    n = modes.shapes.shape[1]
-    fig = _new_figure(figsize=(3.2 * n, 3.6), layout="constrained")
-    axes = fig.subplots(1, n, squeeze=False)[0]
-    ref = p.L1 + p.L2
-    for k, ax in enumerate(axes):
-        v = np.real(modes.shapes[:, k])
-        w = v.copy()
-        w[:2] = w[:2] / ref
-        s = amplitude / max(float(np.max(np.abs(w))), 1e-300)
-        _draw_moth(ax, p, q0, edgecolor="0.6", lw=1.0)
-        _draw_moth(ax, p, q0 + s * v, edgecolor="tab:blue", lw=1.3)
-        _draw_moth(ax, p, q0 - s * v, edgecolor="tab:red", lw=1.3, ls="--")
-        ax.set_aspect("equal")
-        ax.autoscale_view()
-        lim = 1.2 * (p.L2 + p.a2)
-        ax.set_xlim(-lim, lim)
-        ax.set_ylim(-lim, lim)
-        gen = " (generalized)" if modes.generalized and modes.generalized[k] else ""
-        ax.set_title(f"mode {k}: {_fmt_hz(modes.frequencies_hz[k], modes.kinds[k])} Hz{gen}",
-                     fontsize=9)
-        ax.set_xlabel("x [cm]")
-        ax.text(0.02, 0.02, "v = (" + ", ".join(f"{c:+.2f}" for c in v) + ")",
-                transform=ax.transAxes, fontsize=6)
-    axes[0].set_ylabel("y [cm]")
-    fig.suptitle(f"undamped modes, {p.group}, theta = {lm.op.theta:.3f}, phi = "
-                 f"{lm.op.phi:.3f} rad, thrust {'on' if lm.op.thrust else 'off'} "
-                 f"(grey: pose; blue/red: +/- shape)", fontsize=9)
-    return fig
-
-
-def plot_poles(damped: DampedModes, title: str = ""):
-    """Pole map of the damped model (symmetric-log real axis: the joint pole is fast).
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    fig = _new_figure(figsize=(6, 4.2), layout="constrained")
-    ax = fig.subplots()
-    ax.axvline(0, color="0.7", lw=0.8)
-    ax.axhline(0, color="0.7", lw=0.8)
-    ax.plot(damped.poles.real, damped.poles.imag, "x", ms=8, mew=1.5, color="tab:red")
-    for z, wn in zip(damped.poles, damped.wn_hz):
-        ax.annotate(f"{wn:.3g} Hz", (z.real, z.imag), textcoords="offset points",
-                    xytext=(4, 4), fontsize=7)
-    ax.set_xscale("symlog", linthresh=1.0)
-    ax.set_yscale("symlog", linthresh=1.0)
-    ax.set_xlabel("Re s [1/s]")
-    ax.set_ylabel("Im s [rad/s]")
-    ax.set_title(title or "poles of the linearised model", fontsize=9)
-    ax.grid(True, which="both", lw=0.3)
-    return fig
-
-
-def _bode_figure(omega, mag, phase, input, output, lm):
-    fig = _new_figure(figsize=(6, 5), layout="constrained")
-    ax1, ax2 = fig.subplots(2, 1, sharex=True)
-    f = omega / (2 * math.pi)
-    ax1.loglog(f, mag, color="tab:blue")
-    ax1.set_ylabel(f"|G| [{output} / {input}]")
-    ax1.grid(True, which="both", lw=0.3)
-    ax1.axvline(PAPER_HZ, color="tab:red", ls=":", lw=1, label=f"paper {PAPER_HZ} Hz")
-    ax1.legend(fontsize=8)
-    ax2.semilogx(f, np.degrees(phase), color="tab:blue")
-    ax2.set_ylabel("phase [deg]")
-    ax2.set_xlabel("frequency [Hz]")
-    ax2.grid(True, which="both", lw=0.3)
-    ax1.set_title(f"{input} -> {output}, {lm.params.group}, thrust "
-                  f"{'on' if lm.op.thrust else 'off'}", fontsize=9)
-    return fig
-
-
-def write_figures(lm: LinearModel, outdir, prefix: str = "", input: str = "tau_abdo",
-                  output: str = "theta") -> list[pathlib.Path]:
-    """Write ``{prefix}modes.png``, ``{prefix}poles.png`` and ``{prefix}bode.png``.
-
-    Parameters
-    ----------
-    lm : LinearModel
-    outdir : path
-        Created if missing.
-    prefix : str
-    input, output : str
-        The Bode pair (see :func:`bode`).
-
-    Returns
-    -------
-    list of pathlib.Path
-        The files written.
-    """
-    out = pathlib.Path(outdir)
-    out.mkdir(parents=True, exist_ok=True)
-    figs = {
-        "modes": plot_modes(lm),
-        "poles": plot_poles(damped_modes(lm), f"poles, {lm.params.group}, thrust "
-                            f"{'on' if lm.op.thrust else 'off'}"),
-        "bode": bode(lm, input, output).figure,
-    }
-    paths = []
-    for name, fig in figs.items():
-        path = out / f"{prefix}{name}.png"
-        fig.savefig(path, dpi=120)
-        paths.append(path)
-    return paths

@@ -27,6 +27,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     from moth import modal
+    from moth.modal_figures import write_figures
+    from moth.modal_text import format_report
     from moth.model import params
 
     out = pathlib.Path(args.out)
@@ -39,10 +41,10 @@ def main(argv: list[str] | None = None) -> int:
             tag = abdomen + ("-thrust" if thrust else "")
             rep = modal.report(p, thrust=thrust)
             reports[tag] = rep
-            (out / f"modes-{tag}.txt").write_text(modal.format_report(rep))
+            (out / f"modes-{tag}.txt").write_text(format_report(rep))
             if not args.no_figures:
                 lm = modal.linear_model(p, thrust=thrust)
-                rep["figures"] = [str(x) for x in modal.write_figures(lm, out, prefix=f"{tag}-")]
+                rep["figures"] = [str(x) for x in write_figures(lm, out, prefix=f"{tag}-")]
             f = ", ".join(f"{x:.3f}" for x in rep["frequencies_hz"])
             summary.append(f"{tag:<16} lowest nonzero {rep['lowest_nonzero_hz']:+.3f} Hz "
                            f"({rep['lowest_nonzero_kind']}); all [{f}] Hz; paper "

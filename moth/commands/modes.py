@@ -40,6 +40,8 @@ def run(args) -> int:
     import json
 
     from moth import modal
+    from moth.modal_figures import write_figures
+    from moth.modal_text import format_report
     from moth.model import params
 
     p = params(args.treatment, args.abdomen, inertia_formula=args.inertia)
@@ -47,12 +49,12 @@ def run(args) -> int:
     rep = modal.report(p, args.theta, args.phi, thrust=args.thrust, k_convention=k_conv)
     if args.plot:
         lm = modal.linear_model(p, args.theta, args.phi, args.thrust, k_conv)
-        paths = modal.write_figures(lm, args.plot)
+        paths = write_figures(lm, args.plot)
         rep["figures"] = [str(x) for x in paths]
     if args.json:
         print(json.dumps(rep, allow_nan=False))
     else:
-        print(modal.format_report(rep), end="")
+        print(format_report(rep), end="")
         for path in rep.get("figures", []):
             print(f"wrote {path}")
     return 0
