@@ -43,8 +43,8 @@ __all__ = [
     "set_threads",
 ]
 
-#: Steps per 20 ms horizon for the accurate setting (h ≈ 33 µs).
-DEFAULT_STEPS = 600
+#: Steps per 20 ms horizon for the accurate setting (h = 20 µs).
+DEFAULT_STEPS = 1000
 #: Steps per 20 ms horizon for the screening setting of the controller (h = 2 ms).
 SCREEN_STEPS = 10
 #: Jacobian updates in the screening setting: once per rollout (see :func:`rollout`).
@@ -317,7 +317,7 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
     params : moth.model.Params
     steps : int, optional
         Fixed steps over the horizon. Default: :data:`DEFAULT_STEPS` per 20 ms
-        (h ≈ 33 µs), the accurate setting (scaled error ≤ 1e-5 against Radau at
+        (h = 20 µs), the accurate setting (scaled error ≤ 1e-5 against Radau at
         rtol 1e-11, see the tests and the benchmark).
     fractions : sequence of float in (0, 1]
         Also return the states at these fractions of the horizon (e.g. 0.25);
