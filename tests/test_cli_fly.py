@@ -65,3 +65,22 @@ def test_corrupt_and_truncated_files_are_named(tmp_path):
 def test_fly_bad_options(argv, match, capsys):
     assert main(["fly", "--duration", "0.01", *argv]) == 2
     assert match in capsys.readouterr().err
+
+
+def test_fly_saves_the_flight_so_far_when_every_sample_diverges(tmp_path, monkeypatch, capsys):
+    """`moth fly` writes the partial flight (complete = False) and exits 1 on FlightError."""
+    import moth.control as control
+    from moth.model import params
+
+    partial = control.fly(params(), duration=0.01, samples=10, seed=2)
+    partial.complete = False
+
+    def failing(*args, **kwargs):
+        raise control.FlightError("re-plan 2: all 10 samples diverged", partial)
+
+    monkeypatch.setattr(control, "fly", failing)
+    out = tmp_path / "partial.nc"
+    assert main(["fly", "--duration", "0.02", "--samples", "10", "--out", str(out)]) == 1
+    assert "saving the flight so far" in capsys.readouterr().err
+    back = load_flight(out)
+    assert back.complete is False and len(back.loss) == len(partial.loss)
