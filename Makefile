@@ -31,6 +31,7 @@ check-generated: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest -q -n $(JOBS) --dist loadfile tests
+	$(PY) -m pytest -q --doctest-modules moth
 	$(PY) -m pytest -q --nbmake notebooks
 
 demo: $(STAMP)

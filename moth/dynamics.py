@@ -12,7 +12,7 @@ Examples
 >>> from moth.dynamics import rhs
 >>> p = params()
 >>> y0 = np.array([0, 0, np.pi / 2, 3 * np.pi / 2, 0, 0, 0, 0])
->>> rhs(y0, np.zeros(4), p)[5]  # free fall at rest: ÿ = −g
+>>> round(float(rhs(y0, np.zeros(4), p)[5]), 9)  # free fall at rest: ÿ = −g
 -980.0
 """
 

@@ -8,7 +8,7 @@ constant: x = 0, θ = π/2, ẋ = 0, θ̇ = 0 (φ is not a goal).
 Examples
 --------
 >>> from moth.goal import amplitudes
->>> [round(a, 4) for a in amplitudes()[:3]]
+>>> [round(float(a), 4) for a in amplitudes()[:3]]
 [5.0, 3.3333, 2.0]
 """
 
