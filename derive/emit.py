@@ -106,11 +106,6 @@ def _cse(fn: Function):
     return repl, reduced
 
 
-def _line(name, code, indent="    ", width=92):
-    text = f"{indent}{name} = {code}"
-    return text
-
-
 def emit_function(fn: Function, kernel: bool) -> tuple[str, int]:
     """Return the source of ``fn`` and its op count after CSE."""
     printer = KernelPrinter({"fully_qualified_modules": True}) if kernel else BatchPrinter()
@@ -166,7 +161,7 @@ def emit_function(fn: Function, kernel: bool) -> tuple[str, int]:
     lines.append("")
     lines.append("    # Intermediate terms")
     for s, v in repl:
-        lines.append(_line(printer.doprint(s), printer.doprint(v)))
+        lines.append(f"    {printer.doprint(s)} = {printer.doprint(v)}")
     lines.append("")
     lines.append("    # Output terms")
     k = 0
@@ -174,8 +169,6 @@ def emit_function(fn: Function, kernel: bool) -> tuple[str, int]:
         oname = ("out_" + o.name) if kernel else o.name
         if not kernel:
             lines.append(f"    {oname} = np.zeros(shape + {tuple(o.shape)!r})")
-        elif True:
-            pass
         for idx in range(len(o.value)):
             e = reduced[k]
             k += 1
