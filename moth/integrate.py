@@ -21,6 +21,7 @@ of threads or on the other samples in the batch.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 
@@ -69,8 +70,9 @@ _rhs = nb.njit(cache=True, fastmath={"contract"})(rhs_kernel)
 _jac = nb.njit(cache=True, fastmath={"contract"})(jacobian_kernel)
 
 
+@functools.lru_cache(maxsize=64)
 def constants(params: Params) -> np.ndarray:
-    """The kernels' constant vector c(p), shape (N_CONSTANTS,)."""
+    """The kernels' constant vector c(p), shape (N_CONSTANTS,); cached per Params (do not modify)."""
     c = np.empty(N_CONSTANTS)
     constants_kernel(params.vector, c)
     return c
