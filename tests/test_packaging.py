@@ -1,0 +1,25 @@
+"""`pip install .` installs only the `moth` package (with moth.generated), no generic top level."""
+
+import pathlib
+import shutil
+import subprocess
+import sys
+import zipfile
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+
+
+def test_wheel_has_only_the_moth_package(tmp_path):
+    src = tmp_path / "src"  # build from a copy: the build leaves build/ and *.egg-info behind
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(
+        ".venv", ".git", "build", "demo-out", "*.egg-info", "__pycache__", "docs", "notebooks"))
+    out = tmp_path / "wheel"
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
+                    "--quiet", "-w", str(out), str(src)], check=True, capture_output=True)
+    (wheel,) = out.glob("*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    tops = {n.split("/")[0] for n in names}
+    assert {t for t in tops if not t.endswith(".dist-info")} == {"moth"}
+    generated = {pathlib.PurePosixPath(n).name for n in names if n.startswith("moth/generated/")}
+    assert {"__init__.py", "dynamics.py", "kernels.py", "energy.py", "linear.py"} <= generated
+    assert not any(n.startswith("moth/derive") for n in names)
