@@ -38,6 +38,7 @@ import numpy as np
 
 from moth import goal as goal_mod
 from moth import metrics
+from moth.flight import Flight
 from moth.integrate import DEFAULT_STEPS, SCREEN_JAC_EVERY, SCREEN_STEPS, rollout
 from moth.model import Params
 
@@ -94,52 +95,6 @@ def loss(end, goal, weights=None) -> np.ndarray:
         k = _W_INDEX[name]
         total = total + wk * (end[..., k] - goal[..., k]) ** 2
     return np.where(np.isfinite(total), total, np.inf)
-
-
-@dataclasses.dataclass
-class Flight:
-    """A flight: n re-plans.
-
-    Attributes
-    ----------
-    times : (n + 1,) s — re-plan times; ``states[k]`` is the state at ``times[k]``.
-    states : (n + 1, 8) — executed states (the initial state first).
-    controls : (n, 4) — chosen controls (F [dyn], α [rad], τ_abdo, τ_wing [dyn·cm]).
-    predicted : (n, 8) — each re-plan's predicted state at the horizon's end.
-    goal : (n, 8) — the goal at the horizon's end (φ entries NaN: not a goal).
-    loss : (n,) — loss of the chosen control.
-    diverged : (n,) int — samples of the re-plan that diverged.
-    tracking_error, work, cost_of_transport : (n,) — metrics per 20 ms interval.
-    params : Params; settings : dict; seed : int; wall_time : s.
-    """
-
-    times: np.ndarray
-    states: np.ndarray
-    controls: np.ndarray
-    predicted: np.ndarray
-    goal: np.ndarray
-    loss: np.ndarray
-    diverged: np.ndarray
-    tracking_error: np.ndarray
-    work: np.ndarray
-    cost_of_transport: np.ndarray
-    params: Params
-    settings: dict
-    seed: int
-    wall_time: float = 0.0
-    complete: bool = True
-
-    def summary(self) -> dict:
-        """Mean and median tracking error and cost of transport, and wall time."""
-        te = metrics.summary(self.tracking_error)
-        cot = metrics.summary(self.cost_of_transport)
-        return {
-            "group": self.params.group, "seed": self.seed, "replans": len(self.loss),
-            "tracking_error_mean": te["mean"], "tracking_error_median": te["median"],
-            "cost_of_transport_mean": cot["mean"], "cost_of_transport_median": cot["median"],
-            "cost_of_transport_nonfinite": cot["n_nonfinite"],
-            "wall_time_s": self.wall_time, "complete": self.complete,
-        }
 
 
 class FlightError(RuntimeError):

@@ -20,11 +20,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from moth.generated import CONTROL_NAMES, STATE_NAMES
 from moth.generated import dynamics as _dyn
 from moth.generated import energy as _energy
+from moth.generated import linear as _linear
 from moth.model import Params
 
-__all__ = ["as_array", "energy", "forcing", "jacobian", "mass_matrix", "power", "rhs"]
+__all__ = ["CONTROL_NAMES", "STATE_NAMES", "as_array", "energy", "forcing", "jacobian",
+           "linearization", "mass_matrix", "power", "rhs"]
 
 
 def as_array(a, n: int, name: str) -> np.ndarray:
@@ -75,3 +78,24 @@ def power(y, u, params: Params):
     """
     pc, pd, pdamp = _energy.power(as_array(y, 8, "y"), as_array(u, 4, "u"), _p(params))
     return pc[..., 0], pd[..., 0], pdamp[..., 0]
+
+
+def linearization(y, u, params: Params):
+    """M, C, K, B of M δq̈ + C δq̇ + K δq = B δu about the state ``y`` and controls ``u``.
+
+    Parameters
+    ----------
+    y : array, shape (..., 8)
+        State (x, y, θ, φ, ẋ, ẏ, θ̇, φ̇) [cm, rad, cm/s, rad/s].
+    u : array, shape (..., 4)
+        Controls (F [dyn], α [rad], τ_abdo [dyn·cm], τ_wing [dyn·cm]).
+    params : Params
+
+    Returns
+    -------
+    (M, C, K, B) : float64 arrays, each of shape (..., 4, 4)
+        M(q) [g, g·cm, g·cm²], C = −∂f/∂q̇, K = −∂f/∂q [dyn/cm, dyn, dyn·cm/rad],
+        B = ∂f/∂u (columns F, α, τ_abdo, τ_wing).
+    """
+    out = _linear.linearization(as_array(y, 8, "y"), as_array(u, 4, "u"), _p(params))
+    return tuple(np.asarray(a, dtype=np.float64) for a in out)

@@ -66,7 +66,7 @@ def derivation_checks(out: pathlib.Path) -> list[str]:
 
 def flights(out: pathlib.Path, duration: float, samples: int) -> list[str]:
     from moth.control import fly
-    from moth.io import save_flight
+    from moth.flight import save_flight
     from moth.model import GROUPS, params
     from moth.plots import flight_panels
 

@@ -27,8 +27,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     from moth import modal
-    from moth.modal_figures import write_figures
-    from moth.modal_text import format_report
+    from moth.modal.figures import write_figures
+    from moth.modal.text import format_report
     from moth.model import params
 
     out = pathlib.Path(args.out)

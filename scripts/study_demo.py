@@ -21,8 +21,8 @@ DEFAULTS = {"runs": 3, "duration": 1.0, "samples": 200, "workers": 2, "seed": 0}
 
 def run_demo(out, runs=3, duration=1.0, samples=200, workers=2, seed=0, progress=True) -> dict:
     """Run the small sweep and its report into ``out``; returns paths and timings [s]."""
-    from moth.report import write_report
-    from moth.sweep import run_sweep
+    from moth.study.report import write_report
+    from moth.study.sweep import run_sweep
 
     out = pathlib.Path(out)
     t0 = time.perf_counter()

@@ -1,4 +1,4 @@
-"""Tests of moth.blinding and `moth blind` / `moth unblind`."""
+"""Tests of moth.experiment.blinding and `moth blind` / `moth unblind`."""
 
 import json
 
@@ -6,8 +6,8 @@ import pandas as pd
 import pytest
 
 from moth import cli
-from moth.blinding import blind, parse_score, unblind
-from moth.incidence import incidence
+from moth.experiment.blinding import blind, parse_score, unblind
+from moth.experiment.incidence import incidence
 
 
 def make_videos(root, groups=(("restricted", 4), ("sham", 5))):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from moth.cli import main
-from moth.io import ResultFileError, load_flight, save_flight
+from moth.flight import ResultFileError, load_flight, save_flight
 
 
 def test_fly_read_back_plot(tmp_path, capsys):

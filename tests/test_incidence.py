@@ -1,4 +1,4 @@
-"""Tests of moth.incidence and `moth incidence`."""
+"""Tests of moth.experiment.incidence and `moth incidence`."""
 
 import json
 
@@ -8,7 +8,7 @@ from scipy.stats import chi2 as chi2_dist
 from scipy.stats import fisher_exact
 
 from moth import cli
-from moth.incidence import incidence, parse_count
+from moth.experiment.incidence import incidence, parse_count
 
 
 def pearson(counts, yates=False):

@@ -192,7 +192,7 @@ def test_python_control_poles_equal_numpy_eigenvalues():
 def test_bode_matches_transfer_function():
     lm = modal.linear_model(params("fa", "regular"))
     omega = 2 * math.pi * np.array([0.5, 2.0, 10.0, 100.0])
-    b = modal.bode(lm, "tau_abdo", "theta", omega=omega, plot=False)
+    b = modal.bode(lm, "tau_abdo", "theta", omega=omega)
     for w, mag in zip(omega, b.magnitude):
         s = 1j * w
         q = np.linalg.solve(s**2 * lm.M + s * lm.C + lm.K, lm.B[:, 2])

@@ -23,3 +23,9 @@ def test_wheel_has_only_the_moth_package(tmp_path):
     generated = {pathlib.PurePosixPath(n).name for n in names if n.startswith("moth/generated/")}
     assert {"__init__.py", "dynamics.py", "kernels.py", "energy.py", "linear.py"} <= generated
     assert not any(n.startswith("moth/derive") for n in names)
+    # every module of the source tree is in the wheel (a subpackage missing from
+    # pyproject's `packages` list would be left out silently)
+    source = {p.relative_to(ROOT).as_posix() for p in (ROOT / "moth").rglob("*.py")
+              if "__pycache__" not in p.parts}
+    missing = source - set(names)
+    assert not missing, f"modules left out of the wheel (pyproject [tool.setuptools] packages): {sorted(missing)}"

@@ -8,8 +8,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from moth import report, sweep
 from moth.model import GROUPS
+from moth.study import report, sweep
 
 TINY = {"duration": 0.02, "samples": 20, "screen_steps": 4, "seed": 3, "progress": False}
 

@@ -1,4 +1,4 @@
-"""Tests of moth.stiffness and `moth stiffness`: synthetic lever recordings."""
+"""Tests of moth.experiment.stiffness and `moth stiffness`: synthetic lever recordings."""
 
 import json
 import math
@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from moth import cli
-from moth.stiffness import (
+from moth.experiment.stiffness import (
     ABDOMEN_INERTIA,
     PAPER_FREQUENCIES,
     _amplitude,

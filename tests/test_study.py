@@ -11,7 +11,7 @@ import pytest
 import scikit_posthocs as sp
 from scipy import stats
 
-from moth import study
+from moth.study import stats as study
 
 
 @pytest.fixture

@@ -13,9 +13,9 @@ import time
 import numpy as np
 import pytest
 
-from moth import sweep
-from moth.io import load_flight
+from moth.flight import load_flight
 from moth.model import GROUPS
+from moth.study import sweep
 
 TINY = {"duration": 0.02, "samples": 20, "screen_steps": 4, "seed": 7, "progress": False}
 PAIR = ["ua-reduced", "fa-regular"]

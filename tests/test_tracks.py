@@ -1,11 +1,11 @@
-"""Tests of moth.tracks and `moth tracks`: truth known by construction."""
+"""Tests of moth.experiment.tracks and `moth tracks`: truth known by construction."""
 
 import numpy as np
 import pandas as pd
 import pytest
 
 from moth import cli
-from moth.tracks import (
+from moth.experiment.tracks import (
     Track,
     box_dimension,
     duration,

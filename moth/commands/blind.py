@@ -23,7 +23,7 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from moth.blinding import blind
+    from moth.experiment.blinding import blind
 
     res = blind(args.videos_dir, args.out, seed=args.seed, key_path=args.key)
     print(f"{len(res.clips)} clips -> {res.out_dir} (scoring sheet {res.sheet_path.name})")

@@ -40,7 +40,7 @@ def add_arguments(p):
 def run(args) -> int:
     from moth import integrate
     from moth.control import FlightError, fly
-    from moth.io import save_flight
+    from moth.flight import save_flight
     from moth.model import params
 
     p = params(args.treatment, args.abdomen, toml=args.params)

@@ -23,7 +23,7 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     import json
 
-    from moth.incidence import incidence, parse_count
+    from moth.experiment.incidence import incidence, parse_count
 
     result = incidence([parse_count(c) for c in args.counts], yates=args.yates, fisher=args.fisher)
     print(json.dumps(result.as_dict(), indent=2) if args.json else result)

@@ -40,8 +40,8 @@ def run(args) -> int:
     import json
 
     from moth import modal
-    from moth.modal_figures import write_figures
-    from moth.modal_text import format_report
+    from moth.modal.figures import write_figures
+    from moth.modal.text import format_report
     from moth.model import params
 
     p = params(args.treatment, args.abdomen, inertia_formula=args.inertia)

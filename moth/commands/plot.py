@@ -18,7 +18,8 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from moth.io import atomic_write, load_flight
+    from moth.flight import load_flight
+    from moth.io import atomic_write
     from moth.plots import flight_panels
 
     flight = load_flight(args.file)

@@ -19,7 +19,7 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from moth.report import write_report
+    from moth.study.report import write_report
 
     path = write_report(args.dir, alpha=args.alpha)
     print(f"wrote {path}")

@@ -28,43 +28,18 @@ def add_arguments(parser) -> None:
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
 
 
-def _per_specimen(table, degree):
-    import numpy as np
-
-    from moth.stiffness import fit_kappa
-
-    if "specimen" not in table.columns:
-        return None
-    fits = {}
-    for spec, sub in table.groupby("specimen"):
-        try:
-            fits[str(spec)] = fit_kappa(sub["frequency_hz"], sub["kappa"], degree=degree).kappa
-        except ValueError:
-            continue  # too few trials or frequencies for this specimen
-    vals = np.array(list(fits.values()))
-    return {
-        "kappa": fits,
-        "mean": float(vals.mean()) if vals.size else None,
-        "sd": float(vals.std(ddof=1)) if vals.size > 1 else None,
-        "n": int(vals.size),
-    }
-
-
 def run(args) -> int:
     import json
     from pathlib import Path
 
+    from moth.experiment.stiffness import ABDOMEN_INERTIA, analyse_directory, plot_fit, summarise
     from moth.io import atomic_output
-    from moth.stiffness import ABDOMEN_INERTIA, analyse_directory, plot_fit
 
     inertia = ABDOMEN_INERTIA if args.inertia is None else args.inertia
     if not inertia >= 0:
         raise ValueError(f"--inertia must be non-negative, got {args.inertia}")
     table, fit = analyse_directory(args.directory, inertia=inertia, degree=args.degree)
-    result = {"inertia": inertia, "units": "CGS: dyn*cm/rad, dyn*cm*s/rad",
-              "trials": len(table), "fit": fit.as_dict(),
-              "per_specimen": _per_specimen(table, args.degree),
-              "eta_mean": float(table["eta"].mean())}
+    result = summarise(table, fit, inertia, args.degree)
     if args.out:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)

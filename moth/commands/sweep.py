@@ -36,7 +36,7 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     import sys
 
-    from moth.sweep import run_sweep
+    from moth.study.sweep import run_sweep
 
     res = run_sweep(args.out, runs=args.runs, duration=args.duration, samples=args.samples,
                     groups=args.groups, workers=args.workers, dask=args.dask, seed=args.seed,

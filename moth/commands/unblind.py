@@ -25,7 +25,7 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     import json
 
-    from moth.blinding import unblind
+    from moth.experiment.blinding import unblind
 
     res = unblind(args.scores, args.key, yates=args.yates)
     tally = {t: {"yes": int(r.yes), "total": int(r.total), "clips": int(r.clips)}

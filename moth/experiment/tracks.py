@@ -4,8 +4,8 @@ The paper tracked the moth's head with DeepLabCut at 100 frames/s.
 :func:`load_dlc` reads one body part from a DeepLabCut ``.h5`` or ``.csv`` file
 (checking the CSV header first) into a :class:`Track`, an ``(N, 2)`` array of
 positions with its frame rate. The path metrics computed from such an array
-live in :mod:`moth.path_metrics`; they are re-exported here, where the public
-API first promised them (``moth.tracks.metrics``, ``moth.tracks.rms_velocity``, ...).
+live in :mod:`moth.experiment.path_metrics`; they are re-exported here, where the public
+API first promised them (``moth.experiment.tracks.metrics``, ``moth.experiment.tracks.rms_velocity``, ...).
 
 Positions may be in pixels or, with ``scale``, in millimetres; every length in
 the results is in the track's unit. Missing points are NaN throughout.
@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-# The path metrics live in moth.path_metrics; re-exported for the public API.
-from moth.path_metrics import (
+# The path metrics live in moth.experiment.path_metrics; re-exported for the public API.
+from moth.experiment.path_metrics import (
     TORTUOSITY_WINDOW,
     SpectrumResult,
     box_dimension,

@@ -1,6 +1,6 @@
 """The study report: statistics, figures and the paper's computational claims.
 
-:func:`write_report` reads a study folder written by :mod:`moth.sweep` and writes
+:func:`write_report` reads a study folder written by :mod:`moth.study.sweep` and writes
 ``report.md``, ``flights.csv``, ``report.json`` and PNG figures into it.
 
 Verdicts
@@ -29,8 +29,8 @@ import pathlib
 
 import numpy as np
 
-from moth import study
 from moth.model import ABDOMENS, GROUPS, TREATMENTS
+from moth.study import stats
 
 __all__ = ["PAPER", "analyse", "claims", "pairs_verdict", "write_report"]
 
@@ -106,20 +106,20 @@ def analyse(df, alpha: float = 0.05) -> dict:
     ok = df[df["complete"]] if len(df) else df
     groups = [g for g in GROUPS if (ok["group"] == g).any()] if len(ok) else []
     out = {"alpha": alpha, "groups": groups, "metrics": {}}
-    for value in study.METRICS:
-        kw = study.kruskal(ok, value, groups)
-        p = study.dunn(ok, value, groups) if groups else None
+    for value in stats.METRICS:
+        kw = stats.kruskal(ok, value, groups)
+        p = stats.dunn(ok, value, groups) if groups else None
         med = _medians(ok, value)
         order = sorted(med, key=med.get)
-        let = study.letters(p.loc[order, order], alpha, order) if len(order) else {}
+        let = stats.letters(p.loc[order, order], alpha, order) if len(order) else {}
         out["metrics"][value] = {"kruskal": kw, "dunn": p, "letters": let, "medians": med,
-                                 "best": study.best_set(ok, value, p, alpha, groups)
+                                 "best": stats.best_set(ok, value, p, alpha, groups)
                                  if groups else {"best": None, "set": [], "medians": {}}}
     mw = {}
     for value in (TE, COT):
         for t in TREATMENTS:
             a, b = f"{t}-regular", f"{t}-reduced"
-            r = study.mannwhitney(ok.loc[ok["group"] == a, value], ok.loc[ok["group"] == b, value])
+            r = stats.mannwhitney(ok.loc[ok["group"] == a, value], ok.loc[ok["group"] == b, value])
             r["p_bonferroni"] = min(1.0, r["p"] * len(TREATMENTS)) if np.isfinite(r["p"]) else math.nan
             mw[(value, t)] = r
     out["mannwhitney"] = mw
@@ -137,7 +137,7 @@ def analyse(df, alpha: float = 0.05) -> dict:
 def _spin_claim(sp, duration):
     from scipy import stats
 
-    from moth.sweep import PAPER_SCALE
+    from moth.study.sweep import PAPER_SCALE
 
     under = [g for g in ("ua-regular", "us-regular")]
     frac = {g: sp[g]["full_turn"] / sp[g]["n"] for g in sp}
@@ -181,7 +181,7 @@ def claims(an: dict, alpha: float = 0.05, duration: float | None = None) -> list
     for key, m, sec in ((TE, te, _RES_TE), (COT, cot, _RES_COT)):
         kw, pp = m["kruskal"], PAPER[key]
         v = "agree" if np.isfinite(kw["p"]) and kw["p"] < alpha else "inconclusive"
-        out.append({"claim": f"Kruskal–Wallis across the groups ({study.METRICS[key].split(' (')[0]})",
+        out.append({"claim": f"Kruskal–Wallis across the groups ({stats.METRICS[key].split(' (')[0]})",
                     "section": sec,
                     "quote": f"χ² = {pp['H']}, df = {pp['df']}, P = 2.2e-16, η² = {pp['eta2']}",
                     "found": f"χ² = {_fmt(kw['H'])}, df = {kw['df']}, P = {_fmt(kw['p'])}, "
@@ -272,7 +272,7 @@ def _scale(manifest: dict, df) -> dict:
     opt = manifest.get("options", {})
     runs = opt.get("runs")
     got = df.groupby("group", observed=False).size().to_dict() if len(df) else {}
-    from moth.sweep import PAPER_SCALE
+    from moth.study.sweep import PAPER_SCALE
 
     below = [f"{k} {opt.get(k)} < {v}" for k, v in PAPER_SCALE.items()
              if opt.get(k) is not None and opt.get(k) < v]
@@ -289,7 +289,7 @@ def _table(header, rows) -> str:
 
 def _representatives(df):
     """Per group, the complete flight with the median mean tracking error (lower median)."""
-    from moth.io import load_flight
+    from moth.flight import load_flight
 
     reps = {}
     for g in GROUPS:
@@ -326,15 +326,15 @@ def write_report(study_dir, alpha: float = 0.05) -> pathlib.Path:
     ValueError
         A bad α, or a corrupt result file (named; rerun ``moth sweep`` to fly it again).
     """
-    from moth import report_figures
     from moth.io import atomic_write
-    from moth.sweep import read_manifest
+    from moth.study import figures
+    from moth.study.sweep import read_manifest
 
     if not (isinstance(alpha, (int, float)) and 0 < alpha < 1):
         raise ValueError(f"alpha: expected a number in (0, 1), got {alpha!r}")
     d = pathlib.Path(study_dir)
     manifest = read_manifest(d)
-    df = study.flight_table(d)
+    df = stats.flight_table(d)
     if df.empty:
         raise ValueError(f"{d}: no result files under {d / 'flights'} yet")
     atomic_write(d / "flights.csv", lambda tmp: df.to_csv(tmp, index=False))
@@ -342,12 +342,12 @@ def write_report(study_dir, alpha: float = 0.05) -> pathlib.Path:
     sc = _scale(manifest, df)
     cl = claims(an, alpha, sc["duration"])
     te, cot = an["metrics"][TE], an["metrics"][COT]
-    figs = {"fig3": report_figures.fig3(df[df["complete"]], te["letters"], cot["letters"],
+    figs = {"fig3": figures.fig3(df[df["complete"]], te["letters"], cot["letters"],
                                          d / "fig3.png")}
     reps = _representatives(df)
     for ab, name in zip(ABDOMENS, ("figA2_regular.png", "figA3_reduced.png")):
         fl = {g.split("-")[0]: f for g, (f, _) in reps.items() if g.endswith(ab)}
-        figs[ab] = report_figures.timeseries(fl, ab, d / name)
+        figs[ab] = figures.timeseries(fl, ab, d / name)
 
     md = [f"# Simulation study report: {d.name}", ""]
     md += [("Generated by `moth report` from the result files of `moth sweep` "
@@ -401,7 +401,7 @@ def write_report(study_dir, alpha: float = 0.05) -> pathlib.Path:
 
     md += ["## Kruskal–Wallis", "", _table(
         ["per-flight metric", "χ² (H)", "df", "P", "η²", "n", "paper"],
-        [[study.METRICS[k], _fmt(m["kruskal"]["H"]), m["kruskal"]["df"], _fmt(m["kruskal"]["p"]),
+        [[stats.METRICS[k], _fmt(m["kruskal"]["H"]), m["kruskal"]["df"], _fmt(m["kruskal"]["p"]),
           _fmt(m["kruskal"]["eta2"]), m["kruskal"]["n"],
           (f"χ² = {PAPER[k]['H']}, η² = {PAPER[k]['eta2']}" if k in PAPER else "")]
          for k, m in an["metrics"].items()]), "",
@@ -418,7 +418,7 @@ def write_report(study_dir, alpha: float = 0.05) -> pathlib.Path:
            "(" + ", ".join(f"{g} run {r}" for g, (_, r) in reps.items()) + ").", ""]
 
     md += ["## The paper's computational claims", "",
-           ("Verdict rule: see `moth.report` (agree: every pairwise statement shown at α; "
+           ("Verdict rule: see `moth.study.report` (agree: every pairwise statement shown at α; "
            "disagree: one contradicted; inconclusive: otherwise)."), ""]
     md += [_table(["claim", "paper (section: quote)", "this study", "verdict"],
                   [[c["claim"], f"{c['section']}: “{c['quote']}”", c["found"], f"**{c['verdict']}**"]
@@ -426,7 +426,7 @@ def write_report(study_dir, alpha: float = 0.05) -> pathlib.Path:
 
     md += ["## Regular vs reduced abdomen (Mann–Whitney, two-sided)", "", _table(
         ["metric", "treatment", "median regular", "median reduced", "U", "P", "P × 4 (Bonferroni)"],
-        [[study.METRICS[v].split(" (")[0], t, _fmt(r["median_x"]), _fmt(r["median_y"]),
+        [[stats.METRICS[v].split(" (")[0], t, _fmt(r["median_x"]), _fmt(r["median_y"]),
           _fmt(r["U"]), _fmt(r["p"]), _fmt(r["p_bonferroni"])]
          for (v, t), r in an["mannwhitney"].items()]), ""]
 
@@ -434,7 +434,7 @@ def write_report(study_dir, alpha: float = 0.05) -> pathlib.Path:
     for k in (TE, COT):
         p = te["dunn"] if k == TE else cot["dunn"]
         gs = an["groups"]
-        md += [f"**{study.METRICS[k]}**", "",
+        md += [f"**{stats.METRICS[k]}**", "",
                _table([""] + gs, [[a] + [_fmt(p.loc[a, b]) for b in gs] for a in gs]), ""]
 
     md += ["## Definitions", "",

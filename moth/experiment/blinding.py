@@ -205,7 +205,7 @@ class UnblindResult:
     ----------
     tally : pandas.DataFrame
         Per treatment: ``yes``, ``total``, ``fraction``, ``clips``.
-    test : moth.incidence.IncidenceResult
+    test : moth.experiment.incidence.IncidenceResult
         Chi-squared (and Fisher's exact) test on the yes/total counts.
     per_clip : pandas.DataFrame
         Per clip: ``treatment``, ``yes``, ``total``, ``fraction``.
@@ -256,7 +256,7 @@ def unblind(scores_csv, key_csv, yates: bool = False, fisher: bool = True) -> Un
     key_csv : str or Path
         Key written by :func:`blind` (columns ``clip``, ``treatment``).
     yates, fisher : bool
-        Passed to :func:`moth.incidence.incidence` (Fisher needs exactly two
+        Passed to :func:`moth.experiment.incidence.incidence` (Fisher needs exactly two
         treatments; it is skipped otherwise).
 
     Returns
@@ -281,7 +281,7 @@ def unblind(scores_csv, key_csv, yates: bool = False, fisher: bool = True) -> Un
     import pandas as pd
     from scipy.stats import mannwhitneyu
 
-    from moth.incidence import incidence
+    from moth.experiment.incidence import incidence
 
     scores_csv, key_csv = Path(scores_csv), Path(key_csv)
     for p in (scores_csv, key_csv):

@@ -39,8 +39,10 @@ __all__ = [
     "analyse_directory",
     "estimate",
     "fit_kappa",
+    "fit_per_specimen",
     "load_directory",
     "plot_fit",
+    "summarise",
 ]
 
 #: Driving frequencies of the paper's lever trials, Hz.
@@ -409,6 +411,67 @@ def analyse_directory(directory, inertia: float = ABDOMEN_INERTIA, degree: int =
     except ValueError as exc:
         raise ValueError(f"{Path(directory) / 'trials.csv'}: {exc}") from None
     return table, fit
+
+
+def fit_per_specimen(table, degree: int = 2) -> dict | None:
+    """Fit κ(f) for each specimen on its own.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Per-trial ``frequency_hz``, ``kappa`` [dyn*cm/rad] and ``specimen`` (as from
+        :func:`analyse_directory`).
+    degree : int
+        Degree of the κ(f) polynomial.
+
+    Returns
+    -------
+    dict or None
+        ``kappa`` (specimen → κ(0 Hz) [dyn*cm/rad]), their ``mean``, ``sd`` (ddof 1) and
+        ``n``; None without a ``specimen`` column. A specimen with too few trials or
+        frequencies for the fit is left out.
+    """
+    if "specimen" not in table.columns:
+        return None
+    fits = {}
+    for spec, sub in table.groupby("specimen"):
+        try:
+            fits[str(spec)] = fit_kappa(sub["frequency_hz"], sub["kappa"], degree=degree).kappa
+        except ValueError:
+            continue  # too few trials or frequencies for this specimen
+    vals = np.array(list(fits.values()))
+    return {
+        "kappa": fits,
+        "mean": float(vals.mean()) if vals.size else None,
+        "sd": float(vals.std(ddof=1)) if vals.size > 1 else None,
+        "n": int(vals.size),
+    }
+
+
+def summarise(table, fit: KappaFit, inertia: float, degree: int = 2) -> dict:
+    """The JSON-ready result of a lever analysis (what ``moth stiffness`` writes to fit.json).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        From :func:`analyse_directory`.
+    fit : KappaFit
+        The pooled fit.
+    inertia : float
+        The abdomen inertia used [g*cm^2].
+    degree : int
+        Degree of the per-specimen fits.
+
+    Returns
+    -------
+    dict
+        ``inertia``, ``units``, ``trials``, ``fit``, ``per_specimen``
+        (:func:`fit_per_specimen`) and ``eta_mean`` [dyn*cm*s/rad].
+    """
+    return {"inertia": inertia, "units": "CGS: dyn*cm/rad, dyn*cm*s/rad",
+            "trials": len(table), "fit": fit.as_dict(),
+            "per_specimen": fit_per_specimen(table, degree),
+            "eta_mean": float(table["eta"].mean())}
 
 
 def plot_fit(table, fit: KappaFit, ax=None):

@@ -105,7 +105,7 @@ def flight_table(study_dir):
     """
     import pandas as pd
 
-    from moth.io import load_flight
+    from moth.flight import load_flight
 
     root = pathlib.Path(study_dir) / "flights"
     if not root.is_dir():

@@ -4,8 +4,8 @@ The paper compared the two treatments by RMS velocity, RMS acceleration,
 sliding-window tortuosity (eq. 7), box-counting dimension, the log-log slope
 and intercept of the power spectrum, and flight duration ("Evaluation of moth
 free flight performance"). This module computes each of them from an
-``(N, 2)`` array of positions; :func:`moth.tracks.load_dlc` produces such an
-array from a DeepLabCut file, and :mod:`moth.tracks` re-exports these names.
+``(N, 2)`` array of positions; :func:`moth.experiment.tracks.load_dlc` produces such an
+array from a DeepLabCut file, and :mod:`moth.experiment.tracks` re-exports these names.
 
 Positions may be in pixels or, with ``scale``, in millimetres; every length in
 the results is in the track's unit. Missing points are NaN throughout.

@@ -3,7 +3,7 @@
 :func:`plot_modes` draws both bodies at the pose and at ± each undamped mode
 shape, :func:`plot_poles` the poles of the damped model, and
 :func:`write_figures` writes those two and the Bode figure of
-:func:`moth.modal.bode` as PNG files. Every figure is a
+:func:`moth.modal.analysis.bode` (:func:`plot_bode`) as PNG files. Every figure is a
 :class:`matplotlib.figure.Figure` on an Agg canvas (no pyplot state).
 Lengths are in cm, angles in rad, frequencies in Hz.
 """
@@ -15,8 +15,9 @@ import pathlib
 
 import numpy as np
 
-from moth.modal import (
+from moth.modal.analysis import (
     PAPER_HZ,
+    BodeResult,
     DampedModes,
     LinearModel,
     UndampedModes,
@@ -24,10 +25,10 @@ from moth.modal import (
     damped_modes,
     undamped_modes,
 )
-from moth.modal_text import _fmt_hz
+from moth.modal.text import _fmt_hz
 from moth.model import Params
 
-__all__ = ["plot_modes", "plot_poles", "write_figures"]
+__all__ = ["plot_bode", "plot_modes", "plot_poles", "write_figures"]
 
 
 def _new_figure(**kw):
@@ -123,15 +124,14 @@ def plot_poles(damped: DampedModes, title: str = ""):
     return fig
 
 
-def _bode_figure(omega, mag, phase, input, output, lm):
+def plot_bode(res: BodeResult, lm: LinearModel):
     """Magnitude (log-log) and phase figure of one frequency response.
 
     Parameters
     ----------
-    omega, mag, phase : ndarray, shape (n,)
-        Angular frequencies [rad/s], |G| and unwrapped phase [rad].
-    input, output : str
-        The control and output names, for the labels.
+    res : BodeResult
+        From :func:`moth.modal.analysis.bode`: angular frequencies [rad/s], |G| and
+        unwrapped phase [rad], and the input and output names for the labels.
     lm : LinearModel
         For the title (group, thrust).
 
@@ -141,13 +141,14 @@ def _bode_figure(omega, mag, phase, input, output, lm):
     """
     fig = _new_figure(figsize=(6, 5), layout="constrained")
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
-    f = omega / (2 * math.pi)
-    ax1.loglog(f, mag, color="tab:blue")
+    input, output = res.input, res.output
+    f = res.freq_hz
+    ax1.loglog(f, res.magnitude, color="tab:blue")
     ax1.set_ylabel(f"|G| [{output} / {input}]")
     ax1.grid(True, which="both", lw=0.3)
     ax1.axvline(PAPER_HZ, color="tab:red", ls=":", lw=1, label=f"paper {PAPER_HZ} Hz")
     ax1.legend(fontsize=8)
-    ax2.semilogx(f, np.degrees(phase), color="tab:blue")
+    ax2.semilogx(f, np.degrees(res.phase), color="tab:blue")
     ax2.set_ylabel("phase [deg]")
     ax2.set_xlabel("frequency [Hz]")
     ax2.grid(True, which="both", lw=0.3)
@@ -180,7 +181,7 @@ def write_figures(lm: LinearModel, outdir, prefix: str = "", input: str = "tau_a
         "modes": plot_modes(lm),
         "poles": plot_poles(damped_modes(lm), f"poles, {lm.params.group}, thrust "
                             f"{'on' if lm.op.thrust else 'off'}"),
-        "bode": bode(lm, input, output).figure,
+        "bode": plot_bode(bode(lm, input, output), lm),
     }
     paths = []
     for name, fig in figs.items():

@@ -3,7 +3,7 @@
 Layout of a study folder ``DIR``::
 
     DIR/manifest.json                    command, options, versions, generated-code hash
-    DIR/flights/<group>/run-<NNN>.nc     one flight (moth.io.save_flight), written atomically
+    DIR/flights/<group>/run-<NNN>.nc     one flight (moth.flight.save_flight), written atomically
 
 Seeding
 -------
@@ -243,7 +243,7 @@ def fly_task(task: Task, single_thread: bool = True):
 
 def _existing(out, tasks, log):
     """Split tasks into done (file loads and matches) and todo; report bad files by name."""
-    from moth.io import ResultFileError, load_flight
+    from moth.flight import ResultFileError, load_flight
 
     done, todo, rerun, failed = [], [], [], 0
     for t in tasks:
@@ -426,7 +426,7 @@ def _sweep(out, groups, runs, duration, samples, workers, dask, seed, screen_ste
     }
     _write_manifest(out, manifest)
 
-    from moth.io import save_flight
+    from moth.flight import save_flight
 
     tasks = plan(groups, runs, seed, fly_kwargs)
     done, todo, rerun, failed = _existing(out, tasks, log)

@@ -6,7 +6,7 @@ The recipe of eqs. A.34–A.37, as written:
    the head-thorax), all velocities zero. Controls zero unless ``thrust=True``.
 2. Linearise M(q) q̈ = f(q, q̇, u) there (A.35): M δq̈ + C δq̇ + K δq = B δu with
    M = M(q₀), C = −∂f/∂q̇, K = −∂f/∂q, B = ∂f/∂u, all from the generated code
-   :func:`moth.generated.linear.linearization`.
+   :func:`moth.dynamics.linearization`.
 3. Undamped eigenproblem (A.36–A.37): K v = ω² M v, i.e. eig(M⁻¹K); the modal
    frequencies are f = ω / 2π [Hz]. The paper reports 1.99 Hz as the lowest.
 
@@ -37,8 +37,8 @@ a name says ``rad_s``.
 This module holds the analysis only: operating point, linear model, undamped
 and damped modes, frequency response, sensitivity and the JSON-ready
 :func:`report`. The readable text table of a report is in
-:mod:`moth.modal_text` (:func:`~moth.modal_text.format_report`); the figures
-(mode shapes, pole map, Bode plot) are in :mod:`moth.modal_figures`.
+:mod:`moth.modal.text` (:func:`~moth.modal.text.format_report`); the figures
+(mode shapes, pole map, Bode plot) are in :mod:`moth.modal.figures`.
 
 Examples
 --------
@@ -64,9 +64,8 @@ import numbers
 import numpy as np
 import scipy.linalg
 
-from moth.generated import CONTROL_NAMES, STATE_NAMES
-from moth.generated import dynamics as _dyn
-from moth.generated.linear import linearization
+from moth import dynamics
+from moth.dynamics import CONTROL_NAMES, STATE_NAMES
 from moth.model import ABDOMENS, Params
 from moth.model import params as _default_params
 
@@ -214,9 +213,8 @@ def operating_point(theta: float = PAPER_POSE[0], phi: float = PAPER_POSE[1],
         u = np.array([(p.m1 + p.m2) * p.g, math.pi / 2 - theta, 0.0, 0.0])
     else:
         u = np.zeros(4)
-    pv = p.vector
-    f = _dyn.forcing(state, u, pv)
-    M = _dyn.mass_matrix(state[:4], pv)
+    f = dynamics.forcing(state, u, p)
+    M = dynamics.mass_matrix(state[:4], p)
     qdd0 = np.linalg.solve(M, f)
     defl = (phi - theta - math.pi) - p.beta_rest
     return OperatingPoint(state=state, u=u, theta=theta, phi=phi, thrust=bool(thrust),
@@ -266,13 +264,13 @@ class LinearModel:
     K_inertial: np.ndarray
 
 
-def _inertial_stiffness(q0: np.ndarray, qdd0: np.ndarray, pv: np.ndarray, h: float = 1e-6):
+def _inertial_stiffness(q0: np.ndarray, qdd0: np.ndarray, p: Params, h: float = 1e-6):
     out = np.zeros((4, 4))
     for j in range(4):
         dq = np.zeros(4)
         dq[j] = h
-        out[:, j] = (_dyn.mass_matrix(q0 + dq, pv) @ qdd0
-                     - _dyn.mass_matrix(q0 - dq, pv) @ qdd0) / (2 * h)
+        out[:, j] = (dynamics.mass_matrix(q0 + dq, p) @ qdd0
+                     - dynamics.mass_matrix(q0 - dq, p) @ qdd0) / (2 * h)
     return out
 
 
@@ -307,9 +305,8 @@ def linear_model(params: Params | None = None, theta: float = PAPER_POSE[0],
     _choice("k_convention", k_convention, ("partial", "consistent"))
     p = _check_params(params)
     op = operating_point(theta, phi, thrust, p)
-    pv = p.vector
-    M, C, K, B = (np.asarray(a, dtype=np.float64) for a in linearization(op.state, op.u, pv))
-    K_inertial = _inertial_stiffness(op.state[:4], op.qdd0, pv)
+    M, C, K, B = dynamics.linearization(op.state, op.u, p)
+    K_inertial = _inertial_stiffness(op.state[:4], op.qdd0, p)
     K_used = K + K_inertial if k_convention == "consistent" else K
     Minv = np.linalg.inv(M)
     A = np.block([[np.zeros((4, 4)), np.eye(4)], [-Minv @ K_used, -Minv @ C]])
@@ -578,7 +575,8 @@ class BodeResult:
         |G(jω)| [output unit / input unit], e.g. rad/(dyn·cm) for τ_abdo → θ.
     phase : ndarray, shape (n,)
         Phase [rad], unwrapped.
-    figure : matplotlib.figure.Figure or None
+
+    The figure is :func:`moth.modal.figures.plot_bode`.
     """
 
     input: str
@@ -586,7 +584,6 @@ class BodeResult:
     omega: np.ndarray
     magnitude: np.ndarray
     phase: np.ndarray
-    figure: object
 
     @property
     def freq_hz(self) -> np.ndarray:
@@ -595,7 +592,7 @@ class BodeResult:
 
 
 def bode(lm: LinearModel, input: str = "tau_abdo", output: str = "theta",
-         omega=None, plot: bool = True) -> BodeResult:
+         omega=None) -> BodeResult:
     """Frequency response G(jω) from one control to one state (or β = φ − θ).
 
     Parameters
@@ -605,8 +602,6 @@ def bode(lm: LinearModel, input: str = "tau_abdo", output: str = "theta",
     output : {"x", "y", "theta", "phi", "xd", "yd", "thetad", "phid", "beta"}
     omega : array, shape (n,), optional
         Angular frequencies [rad/s], n > 2; default 400 points from 2π·0.1 to 2π·1000.
-    plot : bool
-        Also draw a magnitude/phase figure (Agg canvas, no pyplot state).
 
     Returns
     -------
@@ -636,13 +631,7 @@ def bode(lm: LinearModel, input: str = "tau_abdo", output: str = "theta",
     G = np.asarray(resp.complex).reshape(-1)
     mag = np.abs(G)
     phase = np.unwrap(np.angle(G))
-    fig = None
-    if plot:
-        from moth.modal_figures import _bode_figure
-
-        fig = _bode_figure(omega, mag, phase, input, output, lm)
-    return BodeResult(input=input, output=output, omega=omega, magnitude=mag, phase=phase,
-                      figure=fig)
+    return BodeResult(input=input, output=output, omega=omega, magnitude=mag, phase=phase)
 
 
 # -- sensitivity ------------------------------------------------------------------

@@ -1,0 +1,93 @@
+"""The package layout: one direction of imports, no cycles, commands parse arguments only."""
+
+import ast
+import pathlib
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+PKG = ROOT / "moth"
+
+
+def _modules() -> dict:
+    mods = {}
+    for path in PKG.rglob("*.py"):
+        if "__pycache__" in path.parts:
+            continue
+        parts = path.relative_to(ROOT).with_suffix("").parts
+        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        mods[name] = path
+    return mods
+
+
+def _imports(path: pathlib.Path, name: str, mods: dict) -> set:
+    """Every moth module imported anywhere in the file (function-level imports included)."""
+    out = set()
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                base = ".".join(package.split(".")[: len(package.split(".")) - node.level + 1]
+                                + ([base] if base else []))
+            targets = [f"{base}.{a.name}" if f"{base}.{a.name}" in mods else base for a in node.names]
+        else:
+            continue
+        out |= {t for t in targets if t in mods and t != name}
+    return out
+
+
+def _graph() -> dict:
+    mods = _modules()
+    return {name: _imports(path, name, mods) for name, path in mods.items()}
+
+
+def test_no_import_cycles():
+    graph = _graph()
+    state, stack = {}, []
+
+    def visit(n):
+        state[n] = "open"
+        stack.append(n)
+        for m in sorted(graph[n]):
+            if state.get(m) == "open":
+                cycle = stack[stack.index(m):] + [m]
+                raise AssertionError("import cycle: " + " -> ".join(cycle))
+            if m not in state:
+                visit(m)
+        stack.pop()
+        state[n] = "done"
+
+    for n in sorted(graph):
+        if n not in state:
+            visit(n)
+
+
+def test_imports_go_one_way():
+    """core ← modal, study, experiment ← commands; the subpackages never import each other
+    or the command layer, and only the core and the command `derive` touch moth.generated."""
+    graph = _graph()
+    layers = ("moth.modal", "moth.study", "moth.experiment")
+    for name, deps in graph.items():
+        for dep in deps:
+            if dep.startswith("moth.commands") or dep == "moth.cli":
+                assert name.startswith("moth.commands") or name == "moth.cli", (name, dep)
+            for layer in layers:
+                if dep.startswith(layer) and not name.startswith(layer):
+                    assert name.startswith(("moth.commands", "moth.cli")) or name in (
+                        "moth.modal", "moth.study"), f"{name} imports {dep}"
+            if name.startswith(layers) and dep.startswith("moth.generated"):
+                raise AssertionError(f"{name} imports {dep}: go through moth.dynamics")
+
+
+def test_commands_hold_no_analysis():
+    """A command module defines only add_arguments and run (plus NAME, HELP); any other
+    function is analysis that belongs in the library. The one exception is
+    `derive._root`, which locates the source checkout for the subprocess."""
+    for path in sorted((PKG / "commands").glob("*.py")):
+        if path.name == "__init__.py":
+            continue
+        tree = ast.parse(path.read_text())
+        funcs = {n.name for n in tree.body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
+        allowed = {"add_arguments", "run"} | ({"_root"} if path.name == "derive.py" else set())
+        assert funcs <= allowed, f"{path.name} defines {sorted(funcs - allowed)}: move it to the library"
