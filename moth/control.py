@@ -197,6 +197,7 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
     goals = goal_mod.goal_state(times[:-1] + horizon)
     losses = np.full(n, np.nan)
     diverged = np.zeros(n, dtype=np.int64)
+    refined = np.zeros(n, dtype=np.int64)
     settings = {"duration": duration, "samples": samples, "horizon": horizon, "execute": execute,
                 "screen_steps": screen_steps if screen_steps is not None else -1,
                 "steps": steps, "refine": refine, "weights": dict(weights or WEIGHTS),
@@ -207,6 +208,7 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
         w = metrics.work(controls[:k], start, end, params.L3)
         return Flight(times=times[:k + 1], states=states[:k + 1], controls=controls[:k],
                       predicted=end, goal=goals[:k], loss=losses[:k], diverged=diverged[:k],
+                      refined=refined[:k],
                       tracking_error=metrics.tracking_error(end, goals[:k], params.body_length),
                       work=w, cost_of_transport=metrics.cost_of_transport(w, start, end, params.m1,
                                                                          params.g),
@@ -236,6 +238,7 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
             else:
                 best = np.arange(samples)
             acc = rollout(y, u[best], horizon, params, steps=steps, fractions=(execute,), full=True)
+            refined[k] = len(best)
             la = loss(acc.end, g, weights)
             if screen_steps is None:
                 diverged[k] = int(np.sum(~acc.ok))

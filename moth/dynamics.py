@@ -26,8 +26,14 @@ from moth.generated import energy as _energy
 from moth.generated import linear as _linear
 from moth.model import Params
 
-__all__ = ["CONTROL_NAMES", "STATE_NAMES", "as_array", "energy", "forcing", "jacobian",
+__all__ = ["CONTROL_NAMES", "CONTROL_UNITS", "STATE_NAMES", "STATE_UNITS", "as_array", "energy", "forcing", "jacobian",
            "linearization", "mass_matrix", "power", "rhs"]
+
+#: CF/UDUNITS units of each state, by name (:data:`STATE_NAMES`).
+STATE_UNITS = {"x": "cm", "y": "cm", "theta": "rad", "phi": "rad",
+               "xd": "cm s-1", "yd": "cm s-1", "thetad": "rad s-1", "phid": "rad s-1"}
+#: CF/UDUNITS units of each control, by name (:data:`CONTROL_NAMES`).
+CONTROL_UNITS = {"F": "dyn", "alpha": "rad", "tau_abdo": "dyn cm", "tau_wing": "dyn cm"}
 
 
 def as_array(a, n: int, name: str) -> np.ndarray:

@@ -1,28 +1,66 @@
-"""A flight and its result file: self-describing NetCDF-4 (HDF5) through xarray.
+"""A flight, as data: the :class:`Flight` record, its xarray Dataset and its result file.
 
-A flight file holds every per-re-plan array with its units, all parameters,
-the controller settings, the seed, the package version and the hash of the
-generated code. Files are written atomically (:mod:`moth.io`).
+:meth:`Flight.to_xarray` gives an :class:`xarray.Dataset` with one variable
+per state, control, predicted state, goal and metric, each with a CF
+``units`` attribute (UDUNITS strings: ``cm``, ``rad``, ``cm s-1``, ``dyn``,
+``dyn cm``, ``erg``, ``1``):
+
+* the executed states ``x … phid`` over ``time`` [s], the re-plan times;
+* everything decided per re-plan over ``replan_time`` [s], the time each
+  re-plan starts: the controls ``F, alpha, tau_abdo, tau_wing``, the predicted
+  state and the goal at the horizon's end (``predicted_x …``, ``goal_x …``;
+  the coordinate ``horizon_end_time`` says when that is), ``loss``,
+  ``diverged``, ``refined`` and the metrics ``tracking_error``, ``work``,
+  ``cost_of_transport``.
+
+Parameters and settings are scalar attributes (``param_kappa``,
+``setting_samples``, …; derived values as ``derived_m2`` …); only nested
+settings are JSON (``setting_weights_json``, ``setting_box_json``). The
+result file is that Dataset as NetCDF-4 (h5netcdf), written atomically
+(:mod:`moth.io`); :func:`load_flight` reads it back exactly, parameter
+overrides included. Files of the first format (one ``states`` matrix, JSON
+parameters) still load.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import pathlib
 
 import numpy as np
 
 from moth import __version__, metrics
+from moth.dynamics import CONTROL_NAMES, CONTROL_UNITS, STATE_NAMES, STATE_UNITS
 from moth.generated import SOURCE_HASH
 from moth.io import ResultFileError, atomic_write
 from moth.model import Params
+from moth.model import params as make_params
 
-__all__ = ["Flight", "ResultFileError", "load_flight", "save_flight"]
+__all__ = ["FORMAT", "Flight", "ResultFileError", "from_xarray", "load_flight", "save_flight"]
 
-_STATE = ["x", "y", "theta", "phi", "xd", "yd", "thetad", "phid"]
-_STATE_UNITS = "cm, cm, rad, rad, cm/s, cm/s, rad/s, rad/s"
-_CONTROL = ["F", "alpha", "tau_abdo", "tau_wing"]
+#: Version of the result-file layout written by :func:`save_flight`.
+FORMAT = 2
+_TITLE = "moth flight"
+_DERIVED = ("m1", "m2", "I1", "I2", "L3", "beta_rest", "body_length")
+_STATE_LONG = {"x": "joint x position", "y": "joint y position",
+               "theta": "head-thorax angle from +x", "phi": "abdomen angle from +x",
+               "xd": "joint x velocity", "yd": "joint y velocity",
+               "thetad": "head-thorax angular velocity", "phid": "abdomen angular velocity"}
+_CONTROL_LONG = {"F": "wing force", "alpha": "wing force angle from the head-thorax axis",
+                 "tau_abdo": "abdominal torque", "tau_wing": "wing torque"}
+#: Per-re-plan variables other than controls, predicted state and goal: (units, long name).
+_PER_REPLAN = {
+    "loss": ("1", "loss of eq. 3 of the chosen control"),
+    "diverged": ("1", "samples of the re-plan that diverged"),
+    "refined": ("1", "samples integrated at the accurate setting in the re-plan"),
+    "tracking_error": ("1", "non-dimensional tracking error (eq. 4, docs/decisions.md §D6)"),
+    "work": ("erg", "work over the interval (eq. 5, docs/decisions.md §D6)"),
+    "cost_of_transport": ("1", "cost of transport over the interval (eq. 6, docs/decisions.md §D6)"),
+}
+_RECREATE = ("re-create it with `moth fly` (the same --treatment, --abdomen, --seed and options) "
+             "or, for a study, run `moth sweep` again on its folder (it re-flies unreadable files)")
 
 
 @dataclasses.dataclass
@@ -32,14 +70,17 @@ class Flight:
     Attributes
     ----------
     times : (n + 1,) s — re-plan times; ``states[k]`` is the state at ``times[k]``.
-    states : (n + 1, 8) — executed states (the initial state first).
+    states : (n + 1, 8) — executed states (the initial state first), in the order of
+        :data:`moth.dynamics.STATE_NAMES` [cm, rad, cm/s, rad/s].
     controls : (n, 4) — chosen controls (F [dyn], α [rad], τ_abdo, τ_wing [dyn·cm]).
     predicted : (n, 8) — each re-plan's predicted state at the horizon's end.
     goal : (n, 8) — the goal at the horizon's end (φ entries NaN: not a goal).
     loss : (n,) — loss of the chosen control.
     diverged : (n,) int — samples of the re-plan that diverged.
-    tracking_error, work, cost_of_transport : (n,) — metrics per 20 ms interval.
-    params : Params; settings : dict; seed : int; wall_time : s.
+    refined : (n,) int — samples of the re-plan integrated at the accurate setting.
+    tracking_error, work, cost_of_transport : (n,) — metrics per interval
+        (1, erg, 1).
+    params : Params; settings : dict; seed : int; wall_time : s; complete : bool.
     """
 
     times: np.ndarray
@@ -49,6 +90,7 @@ class Flight:
     goal: np.ndarray
     loss: np.ndarray
     diverged: np.ndarray
+    refined: np.ndarray
     tracking_error: np.ndarray
     work: np.ndarray
     cost_of_transport: np.ndarray
@@ -59,82 +101,210 @@ class Flight:
     complete: bool = True
 
     def summary(self) -> dict:
-        """Mean and median tracking error and cost of transport, and wall time."""
+        """Mean and median tracking error and cost of transport; refined samples; wall time.
+
+        Returns
+        -------
+        dict
+            ``group``, ``seed``, ``replans``, ``tracking_error_mean``/``_median``,
+            ``cost_of_transport_mean``/``_median``/``_nonfinite``, ``refined_min``,
+            ``refined_median``, ``refined_max`` (samples per re-plan at the accurate
+            setting; NaN for a flight without re-plans), ``wall_time_s``, ``complete``.
+        """
         te = metrics.summary(self.tracking_error)
         cot = metrics.summary(self.cost_of_transport)
+        ref = np.asarray(self.refined)
         return {
             "group": self.params.group, "seed": self.seed, "replans": len(self.loss),
             "tracking_error_mean": te["mean"], "tracking_error_median": te["median"],
             "cost_of_transport_mean": cot["mean"], "cost_of_transport_median": cot["median"],
             "cost_of_transport_nonfinite": cot["n_nonfinite"],
+            "refined_min": int(ref.min()) if ref.size else math.nan,
+            "refined_median": float(np.median(ref)) if ref.size else math.nan,
+            "refined_max": int(ref.max()) if ref.size else math.nan,
             "wall_time_s": self.wall_time, "complete": self.complete,
         }
 
+    def to_xarray(self):
+        """The flight as an :class:`xarray.Dataset` (see the module docstring).
+
+        Returns
+        -------
+        xarray.Dataset
+        """
+        import xarray as xr
+
+        replan = np.asarray(self.times)[:len(self.loss)]
+        horizon = float(self.settings.get("horizon", math.nan))
+        data = {}
+        for i, name in enumerate(STATE_NAMES):
+            data[name] = ("time", self.states[:, i],
+                          {"units": STATE_UNITS[name], "long_name": f"executed {_STATE_LONG[name]}"})
+        for i, name in enumerate(CONTROL_NAMES):
+            data[name] = ("replan_time", self.controls[:, i],
+                          {"units": CONTROL_UNITS[name],
+                           "long_name": f"chosen {_CONTROL_LONG[name]}, held over the horizon"})
+        for i, name in enumerate(STATE_NAMES):
+            data[f"predicted_{name}"] = (
+                "replan_time", self.predicted[:, i],
+                {"units": STATE_UNITS[name],
+                 "long_name": f"predicted {_STATE_LONG[name]} at the horizon's end"})
+        for i, name in enumerate(STATE_NAMES):
+            note = " (not a goal: NaN)" if name in ("phi", "phid") else ""
+            data[f"goal_{name}"] = ("replan_time", self.goal[:, i],
+                                    {"units": STATE_UNITS[name],
+                                     "long_name": f"goal {_STATE_LONG[name]} at the horizon's "
+                                                  f"end{note}"})
+        for name, (units, long) in _PER_REPLAN.items():
+            data[name] = ("replan_time", np.asarray(getattr(self, name)),
+                          {"units": units, "long_name": long})
+        coords = {
+            "time": ("time", np.asarray(self.times, dtype=np.float64),
+                     {"units": "s", "standard_name": "time", "axis": "T",
+                      "long_name": "re-plan time (the state is the executed state then)"}),
+            "replan_time": ("replan_time", replan.astype(np.float64),
+                            {"units": "s", "long_name": "time the re-plan starts"}),
+            "horizon_end_time": ("replan_time", replan + horizon,
+                                 {"units": "s", "long_name": "end of the re-plan's horizon"}),
+        }
+        return xr.Dataset(data, coords=coords, attrs=self._attrs())
+
+    def _attrs(self) -> dict:
+        attrs = {
+            "title": _TITLE, "Conventions": "CF-1.8", "moth_format": FORMAT,
+            "moth_version": __version__, "generated_hash": SOURCE_HASH,
+            "decisions": "docs/decisions.md (the settlements of the paper's open points)",
+            "group": self.params.group, "seed": int(self.seed),
+            "complete": int(bool(self.complete)), "wall_time_s": float(self.wall_time),
+        }
+        for f in dataclasses.fields(self.params):
+            v = getattr(self.params, f.name)
+            if v is None:
+                continue  # an override that is not set
+            attrs[f"param_{f.name}"] = int(v) if isinstance(v, bool) else v
+        for name in _DERIVED:
+            attrs[f"derived_{name}"] = float(getattr(self.params, name))
+        for k, v in self.settings.items():
+            if isinstance(v, (bool, int, float, str, np.integer, np.floating)):
+                attrs[f"setting_{k}"] = int(v) if isinstance(v, bool) else v
+            else:
+                attrs[f"setting_{k}_json"] = json.dumps(v, sort_keys=True)
+        for k, v in self.summary().items():
+            if k not in ("group", "seed", "complete"):
+                attrs[f"summary_{k}"] = v
+        return attrs
 
 
-def _dataset(flight):
-    import xarray as xr
-
-    n = len(flight.loss)
-    ds = xr.Dataset(
-        {
-            "states": (("time", "state"), flight.states, {"units": _STATE_UNITS,
-                                                           "long_name": "executed state"}),
-            "controls": (("replan", "control"), flight.controls,
-                         {"units": "dyn, rad, dyn*cm, dyn*cm", "long_name": "chosen controls"}),
-            "predicted": (("replan", "state"), flight.predicted,
-                          {"units": _STATE_UNITS, "long_name": "predicted state at the horizon's end"}),
-            "goal": (("replan", "state"), flight.goal,
-                     {"units": _STATE_UNITS, "long_name": "goal at the horizon's end (phi: none)"}),
-            "loss": (("replan",), flight.loss, {"units": "1", "long_name": "loss of eq. 3"}),
-            "diverged": (("replan",), flight.diverged, {"units": "samples"}),
-            "tracking_error": (("replan",), flight.tracking_error,
-                               {"units": "1", "long_name": "non-dimensional tracking error (eq. 4)"}),
-            "work": (("replan",), flight.work, {"units": "erg", "long_name": "work (eq. 5)"}),
-            "cost_of_transport": (("replan",), flight.cost_of_transport,
-                                  {"units": "1", "long_name": "cost of transport (eq. 6)"}),
-        },
-        coords={
-            "time": ("time", flight.times, {"units": "s"}),
-            "replan": ("replan", np.arange(n)),
-            "state": ("state", _STATE),
-            "control": ("control", _CONTROL),
-        },
-        attrs={
-            "title": "moth flight",
-            "moth_version": __version__,
-            "generated_hash": SOURCE_HASH,
-            "group": flight.params.group,
-            "seed": int(flight.seed),
-            "complete": int(bool(flight.complete)),
-            "wall_time_s": float(flight.wall_time),
-            "params_json": json.dumps(flight.params.as_dict(), sort_keys=True),
-            "settings_json": json.dumps(flight.settings, sort_keys=True),
-            "summary_json": json.dumps(flight.summary(), sort_keys=True),
-        },
-    )
-    return ds
+def _py(v):
+    """A NetCDF attribute value as a plain Python scalar."""
+    return v.item() if isinstance(v, np.generic) else v
 
 
-def save_flight(flight, path) -> pathlib.Path:
-    """Write a :class:`Flight` to ``path`` (NetCDF-4), atomically."""
-    ds = _dataset(flight)
+def _params_from_attrs(attrs: dict) -> Params:
+    fields = {f.name: f for f in dataclasses.fields(Params)}
+    kw = {}
+    for key, value in attrs.items():
+        if not key.startswith("param_"):
+            continue
+        name = key.removeprefix("param_")
+        if name not in fields:
+            raise ValueError(f"unknown parameter attribute {key!r}")
+        value = _py(value)
+        if name == "drag":
+            value = bool(value)
+        kw[name.removesuffix("_override")] = value
+    missing = {f for f in fields if not f.endswith("_override")} - set(kw)
+    if missing:
+        raise KeyError(f"param_{sorted(missing)[0]}")
+    return make_params(kw.pop("treatment"), kw.pop("abdomen"), **kw)
+
+
+def _settings_from_attrs(attrs: dict) -> dict:
+    out = {}
+    for key, value in attrs.items():
+        if key.startswith("setting_"):
+            name = key.removeprefix("setting_")
+            if name.endswith("_json"):
+                out[name.removesuffix("_json")] = json.loads(value)
+            else:
+                out[name] = _py(value)
+    return out
+
+
+def from_xarray(ds) -> Flight:
+    """The :class:`Flight` of a Dataset from :meth:`Flight.to_xarray` (or a flight file).
+
+    Raises
+    ------
+    KeyError, ValueError
+        A variable or attribute is missing or bad (the message names it).
+    """
+    def col(prefix):
+        return np.stack([ds[f"{prefix}{n}"].values for n in STATE_NAMES], axis=-1)
+
+    attrs = ds.attrs
+    return Flight(
+        times=ds["time"].values, states=col(""),
+        controls=np.stack([ds[n].values for n in CONTROL_NAMES], axis=-1),
+        predicted=col("predicted_"), goal=col("goal_"), loss=ds["loss"].values,
+        diverged=ds["diverged"].values, refined=ds["refined"].values,
+        tracking_error=ds["tracking_error"].values, work=ds["work"].values,
+        cost_of_transport=ds["cost_of_transport"].values,
+        params=_params_from_attrs(attrs), settings=_settings_from_attrs(attrs),
+        seed=int(attrs["seed"]), wall_time=float(attrs["wall_time_s"]),
+        complete=bool(attrs["complete"]))
+
+
+def _from_format1(ds) -> Flight:
+    """A file of the first layout: ``states``/``controls`` matrices, parameters as JSON.
+
+    That layout kept the derived masses, inertias and L3 but not which of them were
+    overrides; a derived value that differs from the one its fields give was an
+    override, and is restored as one. It had no ``refined``: the controller of that
+    time refined ``refine`` samples per re-plan (all of them without screening).
+    """
+    pd = json.loads(ds.attrs["params_json"])
+    fields = {k: v for k, v in pd.items() if k not in _DERIVED}
+    p = make_params(**fields)
+    for name in ("m1", "m2", "I1", "I2", "L3"):  # masses first: the inertias follow them
+        if name in pd and pd[name] != getattr(p, name):
+            p = p.replace(**{name: pd[name]})
+    settings = json.loads(ds.attrs["settings_json"])
+    n = ds.sizes["replan"]
+    per = settings["samples"] if settings.get("screen_steps", -1) == -1 else settings["refine"]
+    return Flight(
+        times=ds["time"].values, states=ds["states"].values, controls=ds["controls"].values,
+        predicted=ds["predicted"].values, goal=ds["goal"].values, loss=ds["loss"].values,
+        diverged=ds["diverged"].values, refined=np.full(n, int(per), dtype=np.int64),
+        tracking_error=ds["tracking_error"].values, work=ds["work"].values,
+        cost_of_transport=ds["cost_of_transport"].values, params=p, settings=settings,
+        seed=int(ds.attrs["seed"]), wall_time=float(ds.attrs["wall_time_s"]),
+        complete=bool(ds.attrs["complete"]))
+
+
+def save_flight(flight: Flight, path) -> pathlib.Path:
+    """Write ``flight.to_xarray()`` to ``path`` (NetCDF-4, h5netcdf), atomically.
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    ds = flight.to_xarray()
     return atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
 
 
-def load_flight(path):
-    """Read a flight file back into a :class:`Flight`.
+def load_flight(path) -> Flight:
+    """Read a flight file back into a :class:`Flight`, exactly as it was saved.
 
     Raises
     ------
     FileNotFoundError
         If the file does not exist.
     ResultFileError
-        If it is truncated, corrupt or not a moth flight file (the message names it).
+        If it is truncated, corrupt, not a moth flight file, of a newer format or has a
+        missing or bad field; the message names the file and how to re-create it.
     """
     import xarray as xr
-
-    from moth.model import params as make_params
 
     path = pathlib.Path(path)
     if not path.exists():
@@ -142,22 +312,20 @@ def load_flight(path):
     try:
         with xr.open_dataset(path, engine="h5netcdf") as ds:
             ds = ds.load()
-    except Exception as exc:  # h5py/xarray raise many kinds for a damaged file
+    except Exception as exc:  # noqa: BLE001 (h5py/xarray raise many kinds for a damaged file)
         raise ResultFileError(f"result file {path} is truncated or corrupt ({type(exc).__name__}: "
-                              f"{exc})") from None
-    if ds.attrs.get("title") != "moth flight":
+                              f"{exc}); {_RECREATE}") from None
+    if ds.attrs.get("title") != _TITLE:
         raise ResultFileError(f"result file {path} is not a moth flight file")
+    fmt = ds.attrs.get("moth_format", 1)
     try:
-        pd = json.loads(ds.attrs["params_json"])
-        fields = {k: v for k, v in pd.items()
-                  if k not in ("m1", "m2", "I1", "I2", "L3", "beta_rest", "body_length")}
-        p = make_params(**fields)
-        return Flight(
-            times=ds["time"].values, states=ds["states"].values, controls=ds["controls"].values,
-            predicted=ds["predicted"].values, goal=ds["goal"].values, loss=ds["loss"].values,
-            diverged=ds["diverged"].values, tracking_error=ds["tracking_error"].values,
-            work=ds["work"].values, cost_of_transport=ds["cost_of_transport"].values,
-            params=p, settings=json.loads(ds.attrs["settings_json"]), seed=int(ds.attrs["seed"]),
-            wall_time=float(ds.attrs["wall_time_s"]), complete=bool(ds.attrs["complete"]))
-    except (KeyError, ValueError, json.JSONDecodeError) as exc:
-        raise ResultFileError(f"result file {path}: missing or bad field ({exc})") from None
+        if fmt == 1 and "states" in ds:
+            return _from_format1(ds)
+        if fmt == FORMAT:
+            return from_xarray(ds)
+    except (KeyError, ValueError, TypeError, json.JSONDecodeError) as exc:
+        raise ResultFileError(f"result file {path}: missing or bad field ({exc}); "
+                              f"{_RECREATE}") from None
+    raise ResultFileError(f"result file {path} has moth_format {fmt!r}, which this moth "
+                          f"({__version__}) cannot read (it reads 1 and {FORMAT}); upgrade moth "
+                          f"or {_RECREATE}")

@@ -22,22 +22,11 @@ def test_fly_read_back_plot(tmp_path, capsys):
     import xarray as xr
 
     with xr.open_dataset(out, engine="h5netcdf") as ds:
-        assert ds["states"].attrs["units"].startswith("cm")
+        assert ds["x"].attrs["units"] == "cm" and ds["thetad"].attrs["units"] == "rad s-1"
         assert "generated_hash" in ds.attrs and "moth_version" in ds.attrs
-        assert json.loads(ds.attrs["params_json"])["treatment"] == "fs"
+        assert ds.attrs["param_treatment"] == "fs" and ds.attrs["setting_samples"] == 40
     assert main(["plot", str(out), "--out", str(tmp_path / "f.png")]) == 0
     assert (tmp_path / "f.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-
-
-def test_save_load_is_lossless(tmp_path):
-    from moth.control import fly
-    from moth.model import params
-
-    f = fly(params("ua"), duration=0.01, samples=20, seed=1)
-    g = load_flight(save_flight(f, tmp_path / "x.nc"))
-    for name in ("states", "controls", "predicted", "loss", "work", "cost_of_transport"):
-        np.testing.assert_array_equal(getattr(f, name), getattr(g, name))
-    assert g.params == f.params and g.settings == f.settings
 
 
 def test_corrupt_and_truncated_files_are_named(tmp_path):

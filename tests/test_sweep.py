@@ -64,6 +64,30 @@ def test_serial_layout_and_manifest(serial):
     assert m["generated_hash"] == SOURCE_HASH and m["status"] == "complete"
 
 
+def test_open_study_is_one_dataset_over_group_and_run(serial, tmp_path):
+    from moth.study import open_study
+
+    out, _ = serial
+    ds = open_study(out)
+    assert list(ds["group"].values) == [g for g in GROUPS if g in PAIR]  # GROUPS order
+    assert list(ds["run"].values) == [0, 1]
+    assert ds["theta"].dims == ("group", "run", "time") and ds["theta"].attrs["units"] == "rad"
+    assert ds["F"].dims == ("group", "run", "replan_time")
+    for g in PAIR:
+        for r in range(2):
+            f = load_flight(sweep.flight_path(out, g, r))
+            one = ds.sel(group=g, run=r)
+            np.testing.assert_array_equal(one["theta"], f.states[:, 2])
+            np.testing.assert_array_equal(one["tracking_error"], f.tracking_error)
+            assert int(one["seed"]) == f.seed == sweep.flight_seed(7, g, r)  # uint64, exact
+            assert str(one["param_abdomen"].values) == f.params.abdomen
+    assert ds["seed"].dtype == np.uint64
+    assert ds.attrs["setting_samples"] == TINY["samples"]  # the same for every flight
+    assert ds.attrs["study_status"] == "complete" and "param_abdomen" not in ds.attrs
+    with pytest.raises(FileNotFoundError, match="not a study folder"):
+        open_study(tmp_path)
+
+
 def test_rerun_skips_everything(serial):
     out, _ = serial
     res = sweep.run_sweep(out, runs=2, groups=PAIR, workers=1, **TINY)

@@ -33,6 +33,7 @@ __all__ = [
     "kruskal",
     "letters",
     "mannwhitney",
+    "open_study",
     "spin",
 ]
 
@@ -91,6 +92,24 @@ def flight_row(flight, run: int | None = None, path=None) -> dict:
             "path": None if path is None else str(path)}
 
 
+def _flight_files(study_dir):
+    """(group, run, path) of every result file of a study folder, sorted by path."""
+    root = pathlib.Path(study_dir) / "flights"
+    if not root.is_dir():
+        raise FileNotFoundError(f"{root} does not exist: not a study folder (run `moth sweep`)")
+    for path in sorted(root.glob("*/run-*.nc")):
+        yield path.parent.name, int(path.stem.split("-")[1]), path
+
+
+def _load(path):
+    from moth.flight import load_flight
+
+    try:
+        return load_flight(path)
+    except ValueError as exc:
+        raise type(exc)(f"{exc}; run the same `moth sweep` again to fly it again") from None
+
+
 def flight_table(study_dir):
     """Per-flight summaries of every result file of a study folder, as a pandas DataFrame.
 
@@ -105,23 +124,97 @@ def flight_table(study_dir):
     """
     import pandas as pd
 
-    from moth.flight import load_flight
-
-    root = pathlib.Path(study_dir) / "flights"
-    if not root.is_dir():
-        raise FileNotFoundError(f"{root} does not exist: not a study folder (run `moth sweep`)")
-    rows = []
-    for path in sorted(root.glob("*/run-*.nc")):
-        run = int(path.stem.split("-")[1])
-        try:
-            rows.append(flight_row(load_flight(path), run=run, path=path))
-        except ValueError as exc:
-            raise type(exc)(f"{exc}; run the same `moth sweep` again to fly it again") from None
+    rows = [flight_row(_load(path), run=run, path=path) for _, run, path in _flight_files(study_dir)]
     df = pd.DataFrame(rows, columns=COLUMNS)
     if df.empty:
         return df
     df["group"] = pd.Categorical(df["group"], categories=list(GROUPS), ordered=True)
     return df.sort_values(["group", "run"]).reset_index(drop=True)
+
+
+def _same(a, b) -> bool:
+    try:
+        return bool(np.array_equal(a, b, equal_nan=True))
+    except TypeError:  # strings
+        return bool(np.array_equal(a, b))
+
+
+def _int_dtype(values):
+    """uint64 for integers beyond int64 (the flight seeds), int64 for other integers, else None."""
+    if not all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in values):
+        return None
+    return np.uint64 if max(int(v) for v in values) >= 2**63 else np.int64
+
+
+def open_study(study_dir):
+    """Every flight of a study folder as one :class:`xarray.Dataset` over (group, run).
+
+    Each flight is :meth:`moth.flight.Flight.to_xarray`; the flights are aligned on
+    ``time`` and ``replan_time`` (an incomplete or shorter flight is padded with NaN,
+    a missing run is NaN throughout). An attribute that is the same for every flight
+    stays an attribute; one that differs (the seed, the group's parameters, the
+    summary values, the wall time, …) becomes a variable over (group, run). The
+    study's manifest, when there is one, adds ``study_*`` attributes (nested values as
+    ``study_*_json``).
+
+    Parameters
+    ----------
+    study_dir : path
+        A folder written by ``moth sweep`` (:func:`moth.study.sweep.run_sweep`).
+
+    Returns
+    -------
+    xarray.Dataset
+        Dimensions ``group`` (in :data:`moth.model.GROUPS` order), ``run``, ``time``,
+        ``replan_time``.
+
+    Raises
+    ------
+    FileNotFoundError
+        No ``flights`` folder.
+    ValueError
+        No result files; or a truncated or corrupt one (named; ``moth sweep`` flies it again).
+    """
+    import json
+
+    import pandas as pd
+    import xarray as xr
+
+    from moth.study.sweep import read_manifest
+
+    by_group: dict = {}
+    for group, run, path in _flight_files(study_dir):
+        by_group.setdefault(group, []).append((run, _load(path).to_xarray()))
+    if not by_group:
+        raise ValueError(f"{pathlib.Path(study_dir) / 'flights'}: no result files "
+                         "(run `moth sweep` first)")
+    flights = [ds for runs in by_group.values() for _, ds in runs]
+    first = flights[0].attrs
+    common = {k: v for k, v in first.items()
+              if all(k in ds.attrs and _same(ds.attrs[k], v) for ds in flights)}
+    varying = sorted(set().union(*(ds.attrs for ds in flights)) - set(common) - {"group"})
+    dtypes = {k: _int_dtype([ds.attrs.get(k) for ds in flights]) for k in varying}
+    for runs in by_group.values():
+        for i, (run, ds) in enumerate(runs):
+            extra = {k: np.asarray(ds.attrs.get(k, np.nan), dtype=dtypes[k]) for k in varying}
+            runs[i] = (run, ds.assign(extra).drop_attrs(deep=False))
+    groups = [g for g in GROUPS if g in by_group] + sorted(set(by_group) - set(GROUPS))
+    groups = np.array(groups, dtype=object)
+    per_group = [xr.concat([ds for _, ds in sorted(by_group[g], key=lambda r: r[0])],
+                           dim=pd.Index([r for r, _ in sorted(by_group[g], key=lambda r: r[0])],
+                                        name="run"),
+                           join="outer", combine_attrs="override", data_vars="all")
+                 for g in groups]
+    out = xr.concat(per_group, dim=pd.Index(groups, name="group"), join="outer",
+                    combine_attrs="override", data_vars="all")
+    out.attrs = dict(common)
+    if (pathlib.Path(study_dir) / "manifest.json").exists():
+        for k, v in read_manifest(study_dir).items():
+            if isinstance(v, (bool, int, float, str)):
+                out.attrs[f"study_{k}"] = int(v) if isinstance(v, bool) else v
+            else:
+                out.attrs[f"study_{k}_json"] = json.dumps(v, sort_keys=True)
+    return out
 
 
 def _samples(df, value, groups):
