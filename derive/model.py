@@ -3,7 +3,7 @@
 Everything is built from positions and velocities, not typed-in equations of
 motion: the Euler–Lagrange step (:mod:`derive.lagrange`) differentiates these.
 
-Conventions (see ``shared/paper/NOTES.md``):
+Conventions (docs/decisions.md §D3 drag, §D4 coordinates, masses and the spring):
 
 - (x, y) is the thorax–abdomen joint; θ and φ are the head-thorax and abdomen
   angles from +x. Centres: r1 = (x, y) + L1 (cos θ, sin θ) (A.6) and

@@ -12,8 +12,10 @@ Every re-plan (every ``execute × horizon`` = 5 ms by default) the controller
 Screening and the recorded flight
 ---------------------------------
 Step 2 runs at a cheap *screening* setting (:data:`moth.integrate.SCREEN_STEPS`
-steps per horizon, one Jacobian per rollout). The ``refine`` best screened samples are then re-integrated
-at the accurate setting (:data:`moth.integrate.DEFAULT_STEPS`, scaled error
+steps per horizon, the Jacobian re-evaluated every
+:data:`moth.integrate.SCREEN_JAC_EVERY` steps: once per rollout when
+screen_steps ≤ 10; docs/decisions.md §D13). The ``refine`` best screened
+samples are then re-integrated at the accurate setting (:data:`moth.integrate.DEFAULT_STEPS`, scaled error
 ≤ 1e-5 against Radau), re-scored, and the best of those is the winner. What the
 flight records (the next initial state, the predicted end state, the loss and
 the metrics) always comes from the accurate re-integration. With
@@ -44,14 +46,14 @@ from moth.model import Params
 
 __all__ = ["WEIGHTS", "ControlBox", "Flight", "FlightError", "draw_controls", "fly", "loss"]
 
-#: Loss weights of Table A3, by state variable (NOTES.md). φ and φ̇ are not penalised.
+#: Loss weights of Table A3, by state variable (docs/decisions.md §D8). φ and φ̇ are not penalised.
 WEIGHTS = {"x": 1e9, "y": 1e10, "theta": 1e10, "xd": 1e-5, "yd": 1e-5, "thetad": 1e8}
 _W_INDEX = {"x": 0, "y": 1, "theta": 2, "xd": 4, "yd": 5, "thetad": 6}
 
 
 @dataclasses.dataclass(frozen=True)
 class ControlBox:
-    """Ranges of the uniformly drawn controls (NOTES.md, "Controller").
+    """Ranges of the uniformly drawn controls (docs/decisions.md §D7).
 
     F in dyn (44 300 dyn = 0.443 N), α in rad, torques in dyn·cm (1e5 dyn·cm = 0.01 N·m).
     The torque ranges are symmetric: a one-signed torque cannot correct both ways.
@@ -145,7 +147,7 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
     weights : dict, optional
         Loss weights by state name (x, y, theta, xd, yd, thetad); default Table A3.
     box : ControlBox, optional
-        Control ranges; default NOTES.md.
+        Control ranges; default the `paper-text` box (docs/decisions.md §D7).
     screen_steps : int or None
         Steps per horizon for screening all samples; None screens at the accurate setting.
     steps : int, optional

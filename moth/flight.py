@@ -55,9 +55,9 @@ _PER_REPLAN = {
     "loss": ("1", "loss of eq. 3 of the chosen control"),
     "diverged": ("1", "samples of the re-plan that diverged"),
     "refined": ("1", "samples integrated at the accurate setting in the re-plan"),
-    "tracking_error": ("1", "non-dimensional tracking error (eq. 4, docs/decisions.md §D6)"),
-    "work": ("erg", "work over the interval (eq. 5, docs/decisions.md §D6)"),
-    "cost_of_transport": ("1", "cost of transport over the interval (eq. 6, docs/decisions.md §D6)"),
+    "tracking_error": ("1", "non-dimensional tracking error (eq. 4, docs/decisions.md §D9)"),
+    "work": ("erg", "work over the interval (eq. 5, docs/decisions.md §D9)"),
+    "cost_of_transport": ("1", "cost of transport over the interval (eq. 6, docs/decisions.md §D9)"),
 }
 _RECREATE = ("re-create it with `moth fly` (the same --treatment, --abdomen, --seed and options) "
              "or, for a study, run `moth sweep` again on its folder (it re-flies unreadable files)")

@@ -3,7 +3,7 @@
 y_goal(t) = Σ_n A_n sin(2π f_n t) with the 11 prime-number frequencies of
 Table A1 and amplitudes from A.28, A_n = A₁ f₁ / f_n (A₁ = 5 cm, f₁ = 0.2 Hz),
 so every component has the same peak speed 2π A₁ f₁. The other goals are
-constant: x = 0, θ = π/2, ẋ = 0, θ̇ = 0 (φ is not a goal).
+constant: x = 0, θ = π/2, ẋ = 0, θ̇ = 0 (φ is not a goal). See docs/decisions.md §D6.
 
 Examples
 --------

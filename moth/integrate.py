@@ -48,7 +48,8 @@ __all__ = [
 DEFAULT_STEPS = 1000
 #: Steps per 20 ms horizon for the screening setting of the controller (h = 2 ms).
 SCREEN_STEPS = 10
-#: Jacobian updates in the screening setting: once per rollout (see :func:`rollout`).
+#: Steps between Jacobian updates in the screening setting: once per rollout when
+#: screen_steps ≤ SCREEN_JAC_EVERY, ⌈screen_steps / 10⌉ times otherwise (see :func:`rollout`).
 SCREEN_JAC_EVERY = 10
 
 def _cache_dir() -> str:
@@ -335,7 +336,8 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
         Jacobian, and stays stable as long as the stiff joint mode is captured,
         which a Jacobian from the rollout's start does (the stiff mode depends on
         the flexion φ − θ, which the damper holds nearly still). The controller's
-        screening uses one Jacobian per rollout (:data:`SCREEN_JAC_EVERY`).
+        screening re-evaluates it every :data:`SCREEN_JAC_EVERY` steps: one Jacobian
+        per rollout at the default :data:`SCREEN_STEPS` (docs/decisions.md §D13).
 
     Returns
     -------

@@ -2,7 +2,7 @@
 
 Each is evaluated per re-plan on the selected sample's 20 ms prediction (the
 paper's "20 ms interval"): from the re-plan's initial state to the predicted
-state at the horizon's end.
+state at the horizon's end (docs/decisions.md §D9).
 
 Caveats
 -------
@@ -28,7 +28,7 @@ def tracking_error(end, goal, body_length: float) -> np.ndarray:
     end, goal : array, shape (..., 8) or (..., 2)
         Predicted state at the horizon's end and the goal there; only x, y are used.
     body_length : float
-        2 (L1 + L2) [cm] (NOTES.md).
+        2 (L1 + L2) [cm] (docs/decisions.md §D9).
 
     Returns
     -------

@@ -1,6 +1,7 @@
 """Parameters of the two-body moth: Table A2 of the paper, treatments and abdomen sizes.
 
-All values are CGS: cm, g, s, dyn (g·cm/s²), dyn·cm, rad.
+All values are CGS: cm, g, s, dyn (g·cm/s²), dyn·cm, rad (docs/decisions.md §D1).
+Inertia §D2, drag §D3, masses and the spring rest angle §D4, treatments §D5.
 
 Examples
 --------
@@ -40,7 +41,7 @@ TREATMENTS = {
     "ua": {"wing_torque": False, "force_shifted": False, "doc": "underactuated"},
     "us": {"wing_torque": False, "force_shifted": True, "doc": "underactuated, force shifted"},
 }
-#: Abdomen sizes: the factor on the abdomen density (NOTES.md: reduced ≈ −90 % mass).
+#: Abdomen sizes: the factor on the abdomen density (reduced ≈ −90 % mass; docs/decisions.md §D5).
 ABDOMENS = {"regular": 1.0, "reduced": 0.1}
 #: The eight groups of the study, "treatment-abdomen".
 GROUPS = tuple(f"{t}-{a}" for a in ABDOMENS for t in TREATMENTS)
@@ -57,7 +58,7 @@ def spheroid_inertia(mass, a, b, formula="spheroid"):
     ``formula="spheroid"`` (default) is the physically correct M (a² + b²) / 5, i.e.
     (1/5) M b² (1 + (a/b)²), which is also what the authors' published code used.
     ``formula="paper"`` is A.27 as printed, (1/5) M b² (1 + a/b), kept only to
-    show its effect (e.g. in the modal sensitivity table).
+    show its effect (e.g. in the modal sensitivity table). See docs/decisions.md §D2.
     """
     if formula == "spheroid":
         return mass * (a * a + b * b) / 5.0
@@ -100,7 +101,7 @@ class Params:
     theta0, phi0 : float
         Initial angles [rad]; the spring rest angle is β_rest = φ₀ − θ₀ − π.
     drag : bool
-        Sphere drag on (NOTES.md) or off.
+        Sphere drag on (docs/decisions.md §D3) or off.
     v_eps : float
         Speed regulariser [cm/s]: |v| = √(ẋ² + ẏ² + v_eps²) in the drag, so the
         Stokes term is finite at rest. Its effect is below 1e-12 relative at 1 cm/s.

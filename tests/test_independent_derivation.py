@@ -2,7 +2,7 @@
 
 The reference is built with ``sympy.physics.mechanics`` (frames, points, rigid
 bodies, ``LagrangesMethod`` with a force list) and shares nothing with
-``derive/`` except the physics stated in NOTES.md ("Model"):
+``derive/`` except the physics stated in docs/decisions.md (§D2–§D4):
 
 - r1 = (x, y) + L1 (cos θ, sin θ), r2 = (x, y) + L2 (cos φ, sin φ),
   wing force F at angle α to the head-thorax axis acting at
@@ -169,7 +169,7 @@ def _paper_mass_matrix(q, p):
 def _paper_forcing(y, u, p):
     """Everything of A.22–A.25 except the inertial terms, moved to the right side.
 
-    Drag with C_d from NOTES.md (the printed C_d symbols are not defined further).
+    Drag with C_d from docs/decisions.md §D3 (the printed C_d symbols are not defined further).
     """
     _, _, th, ph, xd, yd, thd, phd = y
     F, alpha, ta, tw = u
@@ -209,7 +209,7 @@ def test_mass_matrix_matches_paper_A22_A25(treatment, abdomen):
 
 @pytest.mark.parametrize("treatment,abdomen", [("fa", "regular"), ("fs", "reduced")])
 def test_forcing_matches_paper_A22_A25(treatment, abdomen):
-    """The generated f equals the non-inertial terms of A.22–A.25 (with NOTES.md's C_d)."""
+    """The generated f equals the non-inertial terms of A.22–A.25 (with the C_d of docs/decisions.md §D3)."""
     p = params(treatment, abdomen)
     y, u = _samples(seed=11, n=200)
     f = dynamics.forcing(y, u, p)

@@ -91,3 +91,42 @@ def test_commands_hold_no_analysis():
         funcs = {n.name for n in tree.body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
         allowed = {"add_arguments", "run"} | ({"_root"} if path.name == "derive.py" else set())
         assert funcs <= allowed, f"{path.name} defines {sorted(funcs - allowed)}: move it to the library"
+
+
+def _tracked_text_files():
+    import subprocess
+
+    out = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True)
+    if out.returncode != 0:  # not a git checkout (e.g. an sdist): every file under ROOT
+        paths = [p for p in ROOT.rglob("*") if p.is_file() and ".venv" not in p.parts]
+    else:
+        paths = [ROOT / line for line in out.stdout.splitlines()]
+    for p in paths:
+        if p.suffix in (".py", ".md", ".toml", ".ipynb", ".txt", ".cfg") or p.name in (
+                "Makefile", "run"):
+            yield p
+
+
+def test_decisions_are_in_the_repository():
+    """Nothing points outside the repository for why the model is settled as it is."""
+    bad = []
+    for p in _tracked_text_files():
+        text = p.read_text(errors="replace")
+        for needle in ("NOTES.md", "../shared", "shared/paper"):
+            if needle in text and p.name != "test_layout.py":
+                bad.append(f"{p.relative_to(ROOT)}: {needle}")
+    assert not bad, bad
+
+
+def test_every_cited_decision_exists():
+    import re
+
+    sections = set(re.findall(r"^## (D\d+) ", (ROOT / "docs" / "decisions.md").read_text(), re.M))
+    assert sections == {f"D{i}" for i in range(1, len(sections) + 1)}, sorted(sections)
+    cited = {}
+    for p in _tracked_text_files():
+        for m in re.findall(r"§(D\d+)", p.read_text(errors="replace")):
+            cited.setdefault(m, p.relative_to(ROOT))
+    missing = {k: str(v) for k, v in cited.items() if k not in sections}
+    assert not missing, f"cited but not in docs/decisions.md: {missing}"
+    assert len(cited) >= 10  # the code, README and CLI do cite it

@@ -23,7 +23,7 @@ def _mass(rho, a, b):
 
 
 def _inertia(m, a, b):
-    return m * (a**2 + b**2) / 5  # spheroid about a transverse axis (NOTES.md)
+    return m * (a**2 + b**2) / 5  # spheroid about a transverse axis (docs/decisions.md §D2)
 
 
 @pytest.mark.parametrize("treatment", ["fa", "fs", "ua", "us"])

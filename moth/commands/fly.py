@@ -1,8 +1,10 @@
 """Fly one flight of the sampling flower tracker and write a self-describing result file.
 
-The result file (NetCDF-4) holds the executed states, chosen controls, each
-re-plan's prediction and goal, the metrics, all parameters, the settings, the
-seed, the package version and the generated-code hash. If every sample of a
+The result file (NetCDF-4, the flight's xarray Dataset) holds the executed
+states, chosen controls, each re-plan's prediction and goal, the metrics (each
+with its units), all parameters, the settings, the seed, the package version
+and the generated-code hash. How the paper's open points are settled (units,
+inertia, drag, controls, loss weights, metrics): docs/decisions.md §D1–§D9. If every sample of a
 re-plan diverges, the flight so far is saved (marked incomplete) and the
 command exits with status 1.
 """
@@ -18,16 +20,16 @@ HELP = "fly the moth after the flower (the paper's sampling receding-horizon con
 
 
 def add_arguments(p):
-    p.add_argument("--treatment", default="fa", help="fa, fs, ua or us (default fa)")
+    p.add_argument("--treatment", default="fa", help="fa, fs, ua or us (default fa; §D5)")
     p.add_argument("--abdomen", default="regular", help="regular or reduced (default regular)")
     p.add_argument("--duration", type=float, default=10.0, help="flight time [s] (default 10)")
-    p.add_argument("--samples", type=int, default=2500, help="controls per re-plan (default 2500)")
+    p.add_argument("--samples", type=int, default=2500, help="controls per re-plan (default 2500; §D6)")
     p.add_argument("--horizon", type=float, default=0.02, help="rollout horizon [s] (default 0.02)")
     p.add_argument("--execute", type=float, default=0.25,
                    help="fraction of the horizon executed per re-plan (default 0.25)")
     p.add_argument("--seed", type=int, default=0, help="seed of the whole flight (default 0)")
     p.add_argument("--screen-steps", type=int, default=None,
-                   help="screening steps per horizon (default moth.integrate.SCREEN_STEPS; 0: none)")
+                   help="screening steps per horizon (default moth.integrate.SCREEN_STEPS; 0: none; §D13)")
     p.add_argument("--refine", type=int, default=8,
                    help="best screened samples re-integrated accurately (default 8)")
     p.add_argument("--params", type=pathlib.Path, default=None, help="TOML file of parameter overrides")

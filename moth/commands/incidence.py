@@ -2,7 +2,7 @@
 
 Each COUNT is YES/TOTAL for one group. The paper's flight incidence,
 ``moth incidence 7/40 18/37``, gives chi2(1, N=77) = 8.5053, P = 0.003541
-(no continuity correction).
+(no continuity correction; docs/decisions.md §D12).
 """
 
 from __future__ import annotations

@@ -6,6 +6,9 @@ nonzero undamped frequency next to the paper's 1.99 Hz, with the damped poles,
 the matrices, every assumption and a sensitivity table (κ, abdomen size,
 inertia formula, hover thrust). Frequencies are signed: a negative value is
 an unstable mode (ω² < 0), printed as "…i (unstable)".
+
+The recipe and why it is read this way: docs/decisions.md §D10 (inertia §D2,
+drag §D3).
 """
 
 from __future__ import annotations
@@ -13,7 +16,7 @@ from __future__ import annotations
 import math
 
 NAME = "modes"
-HELP = "modal analysis: undamped frequencies at the paper's pose vs the paper's 1.99 Hz"
+HELP = "modal analysis: undamped frequencies at the paper's pose vs the paper's 1.99 Hz (§D10)"
 
 
 def add_arguments(parser) -> None:
@@ -25,7 +28,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--abdomen", default="regular", help="regular or reduced (default regular)")
     parser.add_argument("--inertia", default="spheroid",
                         help="moment of inertia: spheroid (default, (a^2+b^2)/5 M) or paper "
-                             "(A.27 as printed)")
+                             "(A.27 as printed); docs/decisions.md §D2")
     parser.add_argument("--thrust", action="store_true",
                         help="add a body-fixed hover thrust F = (m1+m2) g, vertical at the pose")
     parser.add_argument("--consistent-k", action="store_true",

@@ -22,7 +22,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("directory", help="folder with trials.csv and one CSV per trial")
     parser.add_argument("--inertia", type=float, default=None,
                         help="abdomen moment of inertia about the joint, g*cm^2 "
-                             "(default: Table A2 spheroid, about 7.96)")
+                             "(default: Table A2 spheroid about the joint, about 7.96; "
+                             "docs/decisions.md §D12)")
     parser.add_argument("--degree", type=int, default=2, help="polynomial degree (default: 2)")
     parser.add_argument("--out", default=None, help="folder for trials.csv, fit.json, kappa.png")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")

@@ -31,7 +31,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--fps", type=float, default=100.0, help="frames/s (default: 100)")
     parser.add_argument("--scale", type=float, default=None, help="length per pixel, e.g. mm/px")
     parser.add_argument("--window", type=int, default=40,
-                        help="tortuosity/spectrum window, frames (default: 40)")
+                        help="tortuosity/spectrum window, frames (default: 40; "
+                             "docs/decisions.md §D12)")
 
 
 def run(args) -> int:

@@ -30,7 +30,7 @@ __all__ = [
 ]
 
 #: Sliding-window length of the paper's tortuosity and spectra, in frames
-#: (40 frames at 100 frames/s = 0.4 s, about ten wing beats).
+#: (40 frames at 100 frames/s = 0.4 s, about ten wing beats; docs/decisions.md §D12).
 TORTUOSITY_WINDOW = 40
 
 

@@ -77,7 +77,7 @@ def abdomen_inertia(
     (Table A2 puts the abdomen's centre L2 = a = 1.9 cm from the joint), so
     the inertia that enters eq. A.29 is the one about the joint; the parallel
     axis term dominates. The centroidal form ``(a^2 + b^2) / 5`` is the
-    physically correct one (NOTES.md: A.27 as printed is not). The paper does
+    physically correct one (docs/decisions.md §D2: A.27 as printed is not). The paper does
     not say which inertia it used; the lever arm's own inertia is ignored.
     """
     if about not in ("joint", "centre"):

@@ -10,6 +10,8 @@ The recipe of eqs. A.34–A.37, as written:
 3. Undamped eigenproblem (A.36–A.37): K v = ω² M v, i.e. eig(M⁻¹K); the modal
    frequencies are f = ω / 2π [Hz]. The paper reports 1.99 Hz as the lowest.
 
+Why the recipe is read this way, and what it gives: docs/decisions.md §D10.
+
 How K treats gravity (the decision this module makes visible)
 -------------------------------------------------------------
 K = −∂f/∂q keeps the angle dependence of the gravity efforts: with
@@ -738,7 +740,7 @@ def _assumptions(lm: LinearModel) -> dict:
                    f"{p.abdomen_scale} = {p.abdomen} abdomen)"),
         "inertia_formula": (
             f"{p.inertia_formula}: I1 = {p.I1:.4f}, I2 = {p.I2:.4f} g*cm^2 about the centres; "
-            + ("(1/5) M (a^2 + b^2), the solid spheroid (NOTES.md; the published code)"
+            + ("(1/5) M (a^2 + b^2), the solid spheroid (docs/decisions.md §D2; the published code)"
                if p.inertia_formula == "spheroid"
                else "(1/5) M b^2 (1 + a/b), A.27 as printed")),
         "kappa": f"{p.kappa:g} dyn*cm/rad (Table A2); eta = {p.eta:g} dyn*cm*s/rad",
@@ -770,6 +772,8 @@ def _assumptions(lm: LinearModel) -> dict:
                          f"frequency -sqrt(|omega^2|)/2pi, never as |omega^2|"),
         "k_convention": lm.k_convention,
         "treatment": p.treatment,
+        "decisions": ("docs/decisions.md §D10 (the recipe as written), §D2 (inertia), "
+                      "§D3 (drag), §D4 (masses, spring rest angle)"),
     }
     return a
 
