@@ -1,17 +1,19 @@
-"""Atomic result files: written to a temporary file in the same folder, then renamed.
+"""Result-file helpers: atomic writes and JSON-ready values.
 
-A crash never leaves a half-written result. The flight file format itself is
-in :mod:`moth.flight`.
+Files are written to a temporary file in the same folder, then renamed, so a
+crash never leaves a half-written result. The flight file format itself is in
+:mod:`moth.flight`.
 """
 
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import pathlib
 import tempfile
 
-__all__ = ["ResultFileError", "atomic_output", "atomic_write"]
+__all__ = ["ResultFileError", "atomic_output", "atomic_write", "json_safe"]
 
 
 class ResultFileError(ValueError):
@@ -52,3 +54,30 @@ def atomic_write(path, write) -> pathlib.Path:
     with atomic_output(path) as tmp:
         write(tmp)
     return pathlib.Path(path)
+
+
+def json_safe(obj):
+    """``obj`` with every value :func:`json.dumps` can write under ``allow_nan=False``.
+
+    Dicts (keys as strings; tuple keys joined with "/"), lists and tuples are converted
+    recursively; numpy arrays and scalars become lists and Python scalars; objects with
+    ``to_dict()`` (pandas) are converted through it; NaN and ±inf become None.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> json_safe({("a", "b"): np.array([1.0, np.nan]), "n": np.int64(3), "ok": np.bool_(True)})
+    {'a/b': [1.0, None], 'n': 3, 'ok': True}
+    """
+    if isinstance(obj, dict):
+        return {"/".join(k) if isinstance(k, tuple) else str(k): json_safe(v)
+                for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    if hasattr(obj, "to_dict"):  # pandas (a Series keeps its index as keys)
+        return json_safe(obj.to_dict())
+    if hasattr(obj, "tolist"):  # numpy arrays and scalars
+        return json_safe(obj.tolist())
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    return obj

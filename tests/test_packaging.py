@@ -29,3 +29,14 @@ def test_wheel_has_only_the_moth_package(tmp_path):
               if "__pycache__" not in p.parts}
     missing = source - set(names)
     assert not missing, f"modules left out of the wheel (pyproject [tool.setuptools] packages): {sorted(missing)}"
+
+
+def test_requires_python_allows_only_versions_with_tomllib():
+    """moth.model reads parameter files with tomllib (Python ≥ 3.11)."""
+    import re
+    import tomllib
+
+    spec = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["requires-python"]
+    low = tuple(int(x) for x in re.fullmatch(r">=\s*(\d+)\.(\d+)", spec.strip()).groups())
+    uses_tomllib = any("import tomllib" in p.read_text() for p in (ROOT / "moth").rglob("*.py"))
+    assert uses_tomllib and low >= (3, 11), spec

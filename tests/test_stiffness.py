@@ -168,3 +168,12 @@ def test_directory_errors_name_the_file(tmp_path, monkeypatch, capsys):
     pd.DataFrame({"time": [0, 1], "angle": [0, 1]}).to_csv(bad / "trial_02.csv", index=False)
     with pytest.raises(ValueError, match=r"trial_02\.csv: missing column\(s\) \['torque'\]"):
         analyse_directory(bad)
+
+
+def test_abdomen_inertia_is_the_models_spheroid():
+    """One spheroid formula: the lever analysis uses moth.model's (docs/decisions.md §D2)."""
+    from moth.model import params
+
+    p = params()
+    assert abdomen_inertia(about="centre") == p.I2
+    assert abdomen_inertia() == p.I2 + p.m2 * p.L2**2

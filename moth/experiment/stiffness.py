@@ -31,6 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
+from moth.model import spheroid_inertia, spheroid_mass
+
 __all__ = [
     "ABDOMEN_INERTIA",
     "PAPER_FREQUENCIES",
@@ -82,8 +84,8 @@ def abdomen_inertia(
     """
     if about not in ("joint", "centre"):
         raise ValueError(f"about: expected 'joint' or 'centre', got {about!r}")
-    mass = density * 4.0 / 3.0 * math.pi * a * b * b
-    inertia = mass * (a * a + b * b) / 5.0
+    mass = spheroid_mass(density, a, b)
+    inertia = spheroid_inertia(mass, a, b)
     return inertia + (mass * a * a if about == "joint" else 0.0)
 
 

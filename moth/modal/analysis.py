@@ -68,6 +68,7 @@ import scipy.linalg
 
 from moth import dynamics
 from moth.dynamics import CONTROL_NAMES, STATE_NAMES
+from moth.io import json_safe
 from moth.model import ABDOMENS, Params
 from moth.model import params as _default_params
 
@@ -713,23 +714,6 @@ def sensitivity(params: Params | None = None, theta: float = PAPER_POSE[0],
 
 
 # -- report ---------------------------------------------------------------------
-def _json_safe(obj):
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_json_safe(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _json_safe(obj.tolist())
-    if isinstance(obj, (np.bool_, bool)):
-        return bool(obj)
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        v = float(obj)
-        return v if math.isfinite(v) else None
-    return obj
-
-
 def _assumptions(lm: LinearModel) -> dict:
     p, op = lm.params, lm.op
     g_theta = -p.m1 * p.g * p.L1 * math.sin(op.theta)
@@ -840,4 +824,4 @@ def report(params: Params | None = None, theta: float = PAPER_POSE[0],
         "assumptions": _assumptions(lm),
         "sensitivity": (sensitivity(p, theta, phi) if include_sensitivity else []),
     }
-    return _json_safe(rep)
+    return json_safe(rep)

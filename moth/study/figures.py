@@ -1,11 +1,11 @@
 """Figures of the study report: Fig. 3 boxplots with letters, Fig. A2/A3 time series.
 
-Both functions write a PNG and return its path; they use matplotlib's Agg backend.
+Both functions write a PNG and return its path. They use matplotlib's object API
+(:class:`matplotlib.figure.Figure`): no pyplot, no backend switch.
 """
 
 from __future__ import annotations
 
-import math
 import pathlib
 
 import numpy as np
@@ -13,15 +13,6 @@ import numpy as np
 from moth.model import ABDOMENS, GROUPS, TREATMENTS
 
 __all__ = ["fig3", "timeseries"]
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def _boxes(ax, df, value, letters, log, title, ylabel):
@@ -70,57 +61,49 @@ def fig3(df, letters_te: dict, letters_cot: dict, path,
     path : where to write the PNG.
     te, cot : the columns to plot (per-flight means by default).
     """
-    plt = _plt()
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(11, 4.2), layout="constrained")
+    axes = fig.subplots(1, 2)
     _boxes(axes[0], df, te, letters_te, False, "(a) non-dimensional tracking error",
            "tracking error per flight (1)")
     _boxes(axes[1], df, cot, letters_cot, True, "(b) cost of transport",
            "cost of transport per flight (1)")
     path = pathlib.Path(path)
     fig.savefig(path, dpi=120)
-    plt.close(fig)
     return path
 
 
 def timeseries(flights: dict, abdomen: str, path, title: str = "") -> pathlib.Path:
-    """Fig. A2/A3-style panels: x, y with the goal, θ, φ and flexion φ − θ − π against time.
+    """Fig. A2/A3-style panels (:func:`moth.plots.draw_panels`), one column per treatment.
 
     Parameters
     ----------
-    flights : dict treatment → moth.control.Flight (missing treatments are left blank).
+    flights : dict treatment → moth.flight.Flight (missing treatments are left blank).
     abdomen : "regular" or "reduced" (for the title).
     path : where to write the PNG.
     """
-    from moth.goal import y_goal
+    from matplotlib.figure import Figure
 
-    plt = _plt()
-    rows = [("x [cm]", lambda s: s[:, 0]), ("y [cm]", lambda s: s[:, 1]),
-            ("θ [deg]", lambda s: np.degrees(s[:, 2])), ("φ [deg]", lambda s: np.degrees(s[:, 3])),
-            ("φ − θ − π [deg]", lambda s: np.degrees(s[:, 3] - s[:, 2] - math.pi))]
-    fig, axes = plt.subplots(len(rows), len(TREATMENTS), figsize=(12, 9), sharex="col",
-                             squeeze=False)
+    from moth.plots import PANELS, draw_panels
+
+    fig = Figure(figsize=(12, 9))
+    axes = fig.subplots(len(PANELS), len(TREATMENTS), sharex="col", squeeze=False)
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.06, top=0.92, wspace=0.35, hspace=0.15)
     for j, tr in enumerate(TREATMENTS):
         f = flights.get(tr)
         axes[0, j].set_title(f"{tr}-{abdomen}" + ("" if f is None else f"  (seed …{str(f.seed)[-4:]})"),
                              fontsize=10)
-        for i, (label, get) in enumerate(rows):
-            ax = axes[i, j]
-            if j == 0:
-                ax.set_ylabel(label)
-            if f is None:
-                ax.text(0.5, 0.5, "no flight", transform=ax.transAxes, ha="center", color="0.5")
-                continue
-            ax.plot(f.times, get(f.states), lw=0.9, color="k")
-            if i == 1:
-                t = np.linspace(f.times[0], f.times[-1], max(200, 20 * len(f.times)))
-                ax.plot(t, y_goal(t), "--", color="r", lw=0.9, label="goal")
+        if f is None:
+            for i, (label, _, _) in enumerate(PANELS):
+                axes[i, j].text(0.5, 0.5, "no flight", transform=axes[i, j].transAxes,
+                                ha="center", color="0.5")
                 if j == 0:
-                    ax.legend(fontsize=8, loc="best")
-        axes[-1, j].set_xlabel("time [s]")
+                    axes[i, j].set_ylabel(label)
+            axes[-1, j].set_xlabel("time [s]")
+            continue
+        draw_panels(axes[:, j], f, ylabels=j == 0, legend=j == 0)
     fig.suptitle(title or f"{abdomen} abdomen: the flight with the median tracking error per group")
     path = pathlib.Path(path)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path
-

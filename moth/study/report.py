@@ -29,6 +29,7 @@ import pathlib
 
 import numpy as np
 
+from moth.io import json_safe
 from moth.model import ABDOMENS, GROUPS, TREATMENTS
 from moth.study import stats
 
@@ -300,22 +301,6 @@ def _representatives(df):
     return reps
 
 
-def _json_safe(o):
-    if isinstance(o, dict):
-        return {str(k) if not isinstance(k, tuple) else "/".join(k): _json_safe(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_json_safe(v) for v in o]
-    if hasattr(o, "to_dict"):
-        return _json_safe(o.to_dict())
-    if isinstance(o, (np.floating, float)):
-        return float(o) if math.isfinite(o) else None
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, np.bool_):
-        return bool(o)
-    return o
-
-
 def write_report(study_dir, alpha: float = 0.05) -> pathlib.Path:
     """Write ``report.md`` (with figures, ``flights.csv`` and ``report.json``) into ``study_dir``.
 
@@ -452,5 +437,5 @@ def write_report(study_dir, alpha: float = 0.05) -> pathlib.Path:
           "mannwhitney": {f"{v}/{t}": r for (v, t), r in an["mannwhitney"].items()},
           "spin": an["spin"], "figures": {k: str(v) for k, v in figs.items()}}
     atomic_write(d / "report.json",
-                 lambda tmp: tmp.write_text(json.dumps(_json_safe(js), indent=1, allow_nan=False)))
+                 lambda tmp: tmp.write_text(json.dumps(json_safe(js), indent=1, allow_nan=False)))
     return d / "report.md"
