@@ -14,6 +14,7 @@ help:
 	@echo "make derive          regenerate generated/ from derive/ (SymPy)"
 	@echo "make check-generated fail with a diff if generated/ is stale"
 	@echo "make bench           print the flight-engine benchmark table"
+	@echo "make lint            ruff (config in pyproject [tool.ruff])"
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)

@@ -178,13 +178,13 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
         if unknown:
             raise ValueError(f"weights: unknown names {sorted(unknown)}; expected {sorted(_W_INDEX)}")
     if steps is None:
-        steps = max(4, int(round(DEFAULT_STEPS * horizon / 0.02)))
+        steps = max(4, round(DEFAULT_STEPS * horizon / 0.02))
     _validate(duration, samples, horizon, execute, screen_steps, steps, refine)
     samples, steps, refine = int(samples), int(steps), min(int(refine), int(samples))
     if screen_steps is not None:
         screen_steps = int(screen_steps)
     dt = execute * horizon
-    n = int(math.ceil(duration / dt - 1e-9))
+    n = math.ceil(duration / dt - 1e-9)
     if y0 is None:
         y0 = np.array([0.0, 0.0, params.theta0, params.phi0, 0.0, 0.0, 0.0, 0.0])
     y = np.asarray(y0, dtype=np.float64).copy()

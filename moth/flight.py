@@ -215,7 +215,7 @@ def _params_from_attrs(attrs: dict) -> Params:
         kw[name.removesuffix("_override")] = value
     missing = {f for f in fields if not f.endswith("_override")} - set(kw)
     if missing:
-        raise KeyError(f"param_{sorted(missing)[0]}")
+        raise KeyError(f"param_{min(missing)}")
     return make_params(kw.pop("treatment"), kw.pop("abdomen"), **kw)
 
 

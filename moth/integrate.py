@@ -371,7 +371,7 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
     if method not in _METHODS:
         raise ValueError(f"method: expected one of {sorted(_METHODS)}, got {method!r}")
     if steps is None:
-        steps = max(1, int(round(DEFAULT_STEPS * duration / 0.02)))
+        steps = max(1, round(DEFAULT_STEPS * duration / 0.02))
     if int(steps) != steps or steps < 1:
         raise ValueError(f"steps: expected a positive integer, got {steps!r}")
     if int(jac_every) != jac_every or jac_every < 1:
@@ -382,7 +382,7 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
         k = f * steps
         if not (0 < f <= 1) or abs(k - round(k)) > 1e-9:
             raise ValueError(f"fractions: {f!r} × steps ({steps}) must be an integer step in (0, steps]")
-        rec.append(int(round(k)))
+        rec.append(round(k))
     rec.append(steps)
     order = np.argsort(rec, kind="stable")
     record = np.array(sorted(rec), dtype=np.int64)

@@ -18,9 +18,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import pathlib
+import tomllib
 
 import numpy as np
-import tomllib
 
 from moth.generated import PARAM_NAMES
 

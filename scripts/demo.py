@@ -55,10 +55,10 @@ def derivation_checks(out: pathlib.Path) -> list[str]:
         "",
         f"- generated code hash (derive/ sources): `{generated.SOURCE_HASH}`",
         f"- SymPy version that generated it: {generated.SYMPY_VERSION}",
-        f"- energy balance dE/dt = P_controls + P_drag − P_damping at 200 random states: "
-        f"max relative residual {rel.max():.1e} (finite differences of E)",
-        f"- fast joint eigenvalue at rest (regular): "
-        f"{np.min(np.linalg.eigvals(dynamics.jacobian(np.array([0, 0, math.pi/2, 3*math.pi/2, 0, 0, 0, 0.]), np.zeros(4), p)).real):.4g} s⁻¹",
+        (f"- energy balance dE/dt = P_controls + P_drag − P_damping at 200 random states: "
+         f"max relative residual {rel.max():.1e} (finite differences of E)"),
+        (f"- fast joint eigenvalue at rest (regular): "
+         f"{np.min(np.linalg.eigvals(dynamics.jacobian(np.array([0, 0, math.pi/2, 3*math.pi/2, 0, 0, 0, 0.]), np.zeros(4), p)).real):.4g} s⁻¹"),
     ]
     (out / "derivation.md").write_text("\n".join(lines) + "\n")
     return lines
@@ -106,8 +106,8 @@ def main(argv=None) -> int:
     modes = json.loads((out / "modes" / "modes.json").read_text())
     reg = modes["regular"]
     summary += ["# Modes (paper's pose, regular abdomen)", "",
-                f"- lowest nonzero undamped frequency: {reg['lowest_nonzero_hz']:.3f} Hz "
-                f"(paper: {reg['paper_hz']} Hz); all: {reg['frequencies_hz']}",
+                (f"- lowest nonzero undamped frequency: {reg['lowest_nonzero_hz']:.3f} Hz "
+                 f"(paper: {reg['paper_hz']} Hz); all: {reg['frequencies_hz']}"),
                 "- details and assumptions: modes/", ""]
     print("== one flight per group")
     summary += flights(out / "flights", args.duration, args.samples) + [""]

@@ -58,7 +58,7 @@ def test_fly_bad_options(argv, match, capsys):
 
 def test_fly_saves_the_flight_so_far_when_every_sample_diverges(tmp_path, monkeypatch, capsys):
     """`moth fly` writes the partial flight (complete = False) and exits 1 on FlightError."""
-    import moth.control as control
+    from moth import control
     from moth.model import params
 
     partial = control.fly(params(), duration=0.01, samples=10, seed=2)

@@ -96,7 +96,7 @@ def test_commands_hold_no_analysis():
 def _tracked_text_files():
     import subprocess
 
-    out = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True)
+    out = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=False)
     if out.returncode != 0:  # not a git checkout (e.g. an sdist): every file under ROOT
         paths = [p for p in ROOT.rglob("*") if p.is_file() and ".venv" not in p.parts]
     else:
@@ -121,7 +121,7 @@ def test_decisions_are_in_the_repository():
 def test_every_cited_decision_exists():
     import re
 
-    sections = set(re.findall(r"^## (D\d+) ", (ROOT / "docs" / "decisions.md").read_text(), re.M))
+    sections = set(re.findall(r"^## (D\d+) ", (ROOT / "docs" / "decisions.md").read_text(), re.MULTILINE))
     assert sections == {f"D{i}" for i in range(1, len(sections) + 1)}, sorted(sections)
     cited = {}
     for p in _tracked_text_files():

@@ -9,5 +9,5 @@
 Imports go one way: ``text`` and ``figures`` use ``analysis``, never the reverse.
 """
 
-from moth.modal.analysis import *  # noqa: F403 (the analysis is the package's API)
+from moth.modal.analysis import *  # the analysis is the package's API
 from moth.modal.analysis import __all__  # noqa: F401

@@ -110,7 +110,7 @@ _OUTPUTS = STATE_NAMES + ("beta",)
 # -- validation ---------------------------------------------------------------
 def _finite(name: str, value) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{name}: expected a finite number [rad], got {value!r}")  # noqa: TRY004
+        raise ValueError(f"{name}: expected a finite number [rad], got {value!r}")
     v = float(value)
     if not math.isfinite(v):
         raise ValueError(f"{name}: expected a finite number [rad], got {v!r}")
@@ -121,7 +121,7 @@ def _check_params(p) -> Params:
     if p is None:
         return _default_params()
     if not isinstance(p, Params):
-        raise ValueError(f"params: expected a moth.model.Params (from moth.model.params()), "  # noqa: TRY004
+        raise ValueError(f"params: expected a moth.model.Params (from moth.model.params()), "
                          f"got {type(p).__name__}")
     return p
 
@@ -209,7 +209,7 @@ def operating_point(theta: float = PAPER_POSE[0], phi: float = PAPER_POSE[1],
     theta = _finite("theta", theta)
     phi = _finite("phi", phi)
     if not isinstance(thrust, (bool, np.bool_)):
-        raise ValueError(f"thrust: expected true or false, got {thrust!r}")  # noqa: TRY004
+        raise ValueError(f"thrust: expected true or false, got {thrust!r}")
     p = _check_params(params)
     state = np.array([0.0, 0.0, theta, phi, 0.0, 0.0, 0.0, 0.0])
     if thrust:

@@ -9,5 +9,5 @@
 Imports go one way: report → figures, stats, sweep → :mod:`moth.flight`.
 """
 
-from moth.study.stats import *  # noqa: F403 (the statistics are the package's API)
+from moth.study.stats import *  # the statistics are the package's API
 from moth.study.stats import __all__  # noqa: F401
