@@ -130,3 +130,18 @@ def test_every_cited_decision_exists():
     missing = {k: str(v) for k, v in cited.items() if k not in sections}
     assert not missing, f"cited but not in docs/decisions.md: {missing}"
     assert len(cited) >= 10  # the code, README and CLI do cite it
+
+
+def test_readme_layout_table_lists_every_module():
+    rows = {}
+    for line in (ROOT / "README.md").read_text().splitlines():
+        if line.startswith("| `moth/"):
+            folder = line.split("`")[1]
+            rows[folder] = line
+    for path in sorted(PKG.rglob("*.py")):
+        if "__pycache__" in path.parts or path.name == "__init__.py" or path.parent.name in (
+                "commands", "generated"):
+            continue
+        folder = path.parent.relative_to(ROOT).as_posix() + "/"
+        assert folder in rows, f"README layout table has no row for {folder}"
+        assert f"`{path.stem}`" in rows[folder], f"README layout row {folder} lacks `{path.stem}`"
