@@ -75,6 +75,8 @@ def run(args) -> int:
               f"median {summary['tracking_error_median']:.4g}")
         print(f"  cost of transport mean {summary['cost_of_transport_mean']:.4g}  "
               f"median {summary['cost_of_transport_median']:.4g}")
+        print(f"  refined samples per re-plan min {summary['refined_min']}  "
+              f"median {summary['refined_median']}  max {summary['refined_max']}")
         if args.out is not None:
             print(f"  wrote {args.out}")
     return status

@@ -78,7 +78,7 @@ def spin(times, phi) -> dict:
 
 
 def flight_row(flight, run: int | None = None, path=None) -> dict:
-    """One row of :func:`flight_table` for a :class:`moth.control.Flight`."""
+    """One row of :func:`flight_table` for a :class:`moth.flight.Flight`."""
     s = flight.summary()
     sp = spin(flight.times, flight.states[:, 3])
     return {"group": flight.params.group, "treatment": flight.params.treatment,
@@ -119,7 +119,7 @@ def flight_table(study_dir):
     ------
     FileNotFoundError
         No ``flights`` folder.
-    moth.io.ResultFileError
+    moth.flight.ResultFileError
         A truncated or corrupt result file (named; ``moth sweep`` flies it again).
     """
     import pandas as pd
