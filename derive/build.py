@@ -86,8 +86,11 @@ def _init_module() -> str:
     return _header("Names, units and provenance of the generated code.", {}) + body
 
 
-def _kernels():
-    """Kernels for the compiled rollouts: body-frame controls and hoisted constants."""
+_TRIG = sp.symbols("s_theta c_theta s_phi c_phi", real=True)
+
+
+def _kernel_exprs():
+    """Body-frame rhs g and Jacobian J with hoisted constants, and the constants' Arg."""
     M, f = equations_of_motion(frame="body")
     g = first_order(M, f)
     J = state_jacobian(g)
@@ -95,7 +98,16 @@ def _kernels():
     g_k = sp.Matrix([hoist(expand_sum_angles(e)) for e in g])
     J_k = sp.Matrix(8, 8, [hoist(expand_sum_angles(e)) for e in J])
     c = emit.Arg("c", hoist.symbols, "Constants from constants_kernel(p).")
-    ub = emit.Arg("ub", U_BODY, "Controls (F cos α, F sin α [dyn], τ_abdo, τ_wing [dyn·cm]).")
+    return g_k, J_k, c, hoist
+
+
+_UB = emit.Arg("ub", U_BODY, "Controls (F cos α, F sin α [dyn], τ_abdo, τ_wing [dyn·cm]).")
+
+
+def _kernels(exprs):
+    """Kernels for the compiled rollouts: body-frame controls and hoisted constants."""
+    g_k, J_k, c, hoist = exprs
+    ub = _UB
     O = emit.Output
     return [
         emit.Function("constants", "Parameter-only constants c(p) used by the other kernels.",
@@ -105,6 +117,51 @@ def _kernels():
         emit.Function("jacobian", "Jacobian ∂g/∂y.", (_STATE, ub, c),
                       (O("jac", J_k, "∂g/∂y", vector=False),)),
     ]
+
+
+def _lanes(exprs):
+    """Lane kernels: the accelerations, alone and fused with their Jacobian rows.
+
+    sin θ, cos θ, sin φ and cos φ are inputs (``trig``), so the loop body has no
+    calls and vectorises; the runtime computes them with a vectorisable sin/cos.
+    The first four rows of ∂g/∂y are [0 I] and are not emitted.
+    """
+    g_k, J_k, c, _ = exprs
+    theta, phi = Q[2], Q[3]
+    trig_of = {sp.sin(theta): _TRIG[0], sp.cos(theta): _TRIG[1],
+               sp.sin(phi): _TRIG[2], sp.cos(phi): _TRIG[3]}
+    acc = g_k[4:, 0].xreplace(trig_of)
+    jac = J_k[4:, :].xreplace(trig_of)
+    for e in list(acc) + list(jac):
+        left = e.atoms(sp.sin, sp.cos)
+        if left:
+            raise RuntimeError(f"lane kernels: unexpected trigonometric terms {left}")
+    trig = emit.Arg("trig", _TRIG, "sin θ, cos θ, sin φ, cos φ of the state.")
+    O = emit.Output
+    return [
+        emit.Function("acc", "Accelerations (ẍ, ÿ, θ̈, φ̈) = M⁻¹ f.", (_STATE, trig, _UB, c),
+                      (O("acc", acc, "(ẍ, ÿ, θ̈, φ̈) [cm/s², rad/s²]"),)),
+        emit.Function("acc_jacobian",
+                      "Accelerations and their Jacobian ∂(ẍ, ÿ, θ̈, φ̈)/∂y (rows 4–7 of ∂g/∂y), one CSE.",
+                      (_STATE, trig, _UB, c),
+                      (O("acc", acc, "(ẍ, ÿ, θ̈, φ̈) [cm/s², rad/s²]"),
+                       O("jac", jac, "∂(ẍ, ÿ, θ̈, φ̈)/∂y", vector=False))),
+    ]
+
+
+def _lane_module(functions) -> str:
+    bodies, ops = [], {}
+    for fn in functions:
+        src, n = emit.emit_lanes(fn, loop_args=("state", "trig", "ub"))
+        bodies.append(src)
+        ops[fn.name + "_lanes"] = n
+    names = [fn.name + "_lanes" for fn in functions]
+    doc = ("Lane kernels (structure-of-arrays, branch-free) of the accelerations and their "
+           "Jacobian, compiled by moth.integrate.")
+    return (_header("Lane kernels of the two-body moth: many samples per call, for SIMD.", ops)
+            + f'"""{doc}"""\n\nimport math\n\n'
+            + "__all__ = [" + ", ".join(repr(n) for n in names) + "]\n\n\n"
+            + "\n\n".join(bodies))
 
 
 def build() -> dict[str, str]:
@@ -147,7 +204,8 @@ def build() -> dict[str, str]:
                       (O("M", Ml, "mass matrix", vector=False), O("C", C, "damping matrix", vector=False),
                        O("K", K, "stiffness matrix", vector=False), O("B", B, "input matrix", vector=False))),
     ]
-    kernels = _kernels()
+    exprs = _kernel_exprs()
+    kernels = _kernels(exprs)
     n_const = len(kernels[0].outputs[0].value)
     files = {
         "__init__.py": _init_module(),
@@ -164,6 +222,7 @@ def build() -> dict[str, str]:
                               "Single-sample kernels (math only) of rhs and jacobian, compiled by moth.integrate.",
                               kernels, kernel=True,
                               extra=f"#: Length of the constant vector c of constants_kernel.\nN_CONSTANTS = {n_const}\n"),
+        "lanes.py": _lane_module(_lanes(exprs)),
     }
     return {name: _format(src) for name, src in files.items()}
 

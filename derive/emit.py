@@ -18,7 +18,7 @@ import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
 from sympy.printing.pycode import PythonCodePrinter
 
-__all__ = ["Arg", "Function", "Output", "count_ops", "emit_function"]
+__all__ = ["Arg", "Function", "Output", "count_ops", "emit_function", "emit_lanes"]
 
 
 class _PowMixin:
@@ -180,4 +180,67 @@ def emit_function(fn: Function, kernel: bool) -> tuple[str, int]:
                 lines.append(f"    {oname}[{pos}] = {printer.doprint(e)}")
     if not kernel:
         lines.append(f"    return {', '.join(outnames)}")
+    return "\n".join(lines) + "\n", ops
+
+
+def emit_lanes(fn: Function, loop_args: tuple[str, ...]) -> tuple[str, int]:
+    """Return the source of ``fn`` as a *lane* kernel and its op count after CSE.
+
+    A lane kernel evaluates ``n`` samples stored structure-of-arrays: every
+    argument named in ``loop_args`` has shape ``(k, L)`` (one column per sample,
+    contiguous along the samples) and every output ``(…, L)``. Arguments not in
+    ``loop_args`` (the constant vector) are unpacked once, outside the loop. The
+    loop body is branch-free straight-line arithmetic, which a compiler
+    vectorises across samples (numba with ``error_model="numpy"``).
+    """
+    printer = KernelPrinter({"fully_qualified_modules": True})
+    repl, reduced = _cse(fn)
+    ops = count_ops(repl, reduced)
+    used = set()
+    for _, v in repl:
+        used |= v.free_symbols
+    for e in reduced:
+        used |= e.free_symbols
+    name = fn.name + "_lanes"
+    outnames = ["out_" + o.name for o in fn.outputs]
+    sig = ", ".join([a.name for a in fn.args] + outnames + ["n"])
+    lines = [f"def {name}({sig}):"]
+    doc = [f'    """{fn.summary}', "",
+           "    Lanes: samples along the last axis; columns 0 … n − 1 are evaluated.", "",
+           "    Parameters", "    ----------"]
+    for a in fn.args:
+        shape = f"({len(a.symbols)}, L)" if a.name in loop_args else f"({len(a.symbols)},)"
+        doc += [f"    {a.name} : array, shape {shape}", f"        {a.doc}"]
+    for o in fn.outputs:
+        shape = ", ".join(map(str, o.shape))
+        doc += [f"    out_{o.name} : array, shape ({shape}, L), written", f"        {o.doc}"]
+    doc += ["    n : int", "        Number of samples (lanes) to evaluate, ≤ L.", "",
+            f"    Op count after CSE: {ops}.", '    """']
+    lines += doc
+    lines.append("    # Input arrays (constant over the lanes)")
+    for a in fn.args:
+        if a.name not in loop_args:
+            for k, s in enumerate(a.symbols):
+                if s in used:
+                    lines.append(f"    {printer.doprint(s)} = {a.name}[{k}]")
+    lines.append("    for lane in range(n):")
+    lines.append("        # Input arrays")
+    for a in fn.args:
+        if a.name in loop_args:
+            for k, s in enumerate(a.symbols):
+                if s in used:
+                    lines.append(f"        {printer.doprint(s)} = {a.name}[{k}, lane]")
+    lines.append("")
+    lines.append("        # Intermediate terms")
+    for s, v in repl:
+        lines.append(f"        {printer.doprint(s)} = {printer.doprint(v)}")
+    lines.append("")
+    lines.append("        # Output terms")
+    k = 0
+    for o in fn.outputs:
+        for idx in range(len(o.value)):
+            e = reduced[k]
+            k += 1
+            pos = f"{idx}" if o.vector else f"{idx // o.shape[1]}, {idx % o.shape[1]}"
+            lines.append(f"        out_{o.name}[{pos}, lane] = {printer.doprint(e)}")
     return "\n".join(lines) + "\n", ops

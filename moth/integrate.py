@@ -1,22 +1,28 @@
 """Batched integration of N samples with constant controls over a fixed horizon.
 
-The method is a fixed-step, L-stable Rosenbrock–W scheme, ROS34PW2 (Rang &
-Angermann 2005: 4 stages, order 3, stiffly accurate), on the generated analytic
-Jacobian, compiled with numba and parallel over samples.
+The method is ROS34PW2 (Rang & Angermann 2005), an L-stable Rosenbrock–W
+scheme of order 3 with an embedded order-2 solution, on the generated analytic
+Jacobian. Two settings:
+
+- **fixed steps** (``steps=``), optionally with the Jacobian frozen for
+  ``jac_every`` steps (a W-method keeps its order with any Jacobian): the
+  controller's screening of all samples;
+- **error-controlled steps** (``tol=``), each sample with its own step size:
+  the *accurate setting* (:data:`ACCURATE_TOL`, scaled error ≤ 1e-5 against
+  Radau at rtol 1e-11, checked in the tests and the benchmark for both abdomen
+  sizes and both control presets).
 
 Why this method (measured in ``scripts/bench.py``): the joint is heavily
 overdamped, so the linearised system has a real eigenvalue near −6.4e4 s⁻¹
 (−1.5e5 s⁻¹ with the reduced abdomen). Explicit RK4 must then stay under about
-2.8/|λ| per step, i.e. 40 µs (20 µs), which is 500 (1000) steps and 2000 (4000)
-right-hand sides per 20 ms rollout. An L-stable linearly implicit method has no
-step limit from that eigenvalue: its step is set by accuracy alone, i.e. by how
-fast the bodies turn (hundreds of rad/s under the largest random torques).
+2.8/|λ| per step, i.e. 40 µs (20 µs). An L-stable linearly implicit method has
+no step limit from that eigenvalue: its step is set by accuracy alone, i.e. by
+how fast the bodies turn (up to ~1500 rad/s under the largest random torques).
 
-The linear solve uses the structure ∂g/∂y = [[0, I], [J_q, J_v]]: with
-W = I − hγ ∂g/∂y only the 4 × 4 matrix I − hγ J_v − (hγ)² J_q is factorised.
-
-Every sample is integrated on its own, so results do not depend on the number
-of threads or on the other samples in the batch.
+The compiled core (:mod:`moth.rosenbrock`) runs blocks of 64 samples stored
+structure-of-arrays, so the generated lane kernels vectorise across samples.
+Every sample is integrated on its own: results do not depend on the number of
+threads or on the other samples in the batch.
 """
 
 from __future__ import annotations
@@ -28,13 +34,14 @@ import os
 import numba as nb
 import numpy as np
 
-from moth.generated import SOURCE_HASH, SYMPY_VERSION
+from moth import rosenbrock
 from moth.generated.kernels import N_CONSTANTS, constants_kernel, jacobian_kernel, rhs_kernel
+from moth.jit import compiled
 from moth.model import Params
 
 __all__ = [
+    "ACCURATE_TOL",
     "DEFAULT_STEPS",
-    "ROS34PW2",
     "SCREEN_JAC_EVERY",
     "SCREEN_STEPS",
     "Rollout",
@@ -44,31 +51,20 @@ __all__ = [
     "set_threads",
 ]
 
-#: Steps per 20 ms horizon for the accurate setting (h = 20 µs).
+#: Local error tolerance (scaled by 1 cm, 1 rad, 100 cm/s, 100 rad/s) of the accurate setting.
+ACCURATE_TOL = 1e-8
+#: Fixed steps per 20 ms horizon used when neither ``steps`` nor ``tol`` is given (h = 20 µs).
 DEFAULT_STEPS = 1000
 #: Steps per 20 ms horizon for the screening setting of the controller (h = 2 ms).
 SCREEN_STEPS = 10
-#: Steps between Jacobian updates in the screening setting: once per rollout when
-#: screen_steps ≤ SCREEN_JAC_EVERY, ⌈screen_steps / 10⌉ times otherwise (see :func:`rollout`).
+#: Steps between Jacobian updates in the screening setting (one per rollout at 10 steps).
 SCREEN_JAC_EVERY = 10
-
-def _cache_dir() -> str:
-    """numba's on-disk cache for this module, one folder per version of the generated code.
-
-    numba keys a cached function on its own source file only, so a caller
-    compiled against old generated kernels would be reused after ``make derive``.
-    A folder per generated-code hash makes that impossible.
-    """
-    base = (os.environ.get("MOTH_CACHE_DIR") or nb.config.CACHE_DIR
-            or os.path.join(os.path.expanduser("~"), ".cache", "moth-numba"))
-    return os.path.join(base, f"{SOURCE_HASH[:16]}-sympy{SYMPY_VERSION}")
+#: Most steps a sample may take at the accurate setting before it counts as failed.
+MAX_STEPS = 200_000
 
 
-_PREVIOUS_CACHE_DIR = nb.config.CACHE_DIR
-nb.config.CACHE_DIR = _cache_dir()  # read when each cached function below is decorated
-
-_rhs = nb.njit(cache=True, fastmath={"contract"})(rhs_kernel)
-_jac = nb.njit(cache=True, fastmath={"contract"})(jacobian_kernel)
+_rhs = compiled(rhs_kernel)
+_jac = compiled(jacobian_kernel)
 
 
 @functools.lru_cache(maxsize=64)
@@ -89,197 +85,6 @@ def body_controls(u) -> np.ndarray:
     return np.ascontiguousarray(ub)
 
 
-def _ros34pw2():
-    """ROS34PW2 coefficients in the transformed form of Hairer & Wanner (IV.7.25).
-
-    Source table (Rang & Angermann 2005): γ, α_ij, γ_ij and b below. We solve
-    (1/(hγ) I − J) U_i = g(y + Σ a_ij U_j) + Σ (c_ij / h) U_j, y₁ = y + Σ m_j U_j
-    with a = α Γ⁻¹, C = diag(1/γ) − Γ⁻¹ and m = bᵀ Γ⁻¹.
-    """
-    gam = 4.3586652150845900e-1
-    alpha = np.array([
-        [0.0, 0.0, 0.0, 0.0],
-        [8.7173304301691801e-1, 0.0, 0.0, 0.0],
-        [8.4457060015369423e-1, -1.1299064236484185e-1, 0.0, 0.0],
-        [0.0, 0.0, 1.0, 0.0],
-    ])
-    gamma_ij = np.array([
-        [0.0, 0.0, 0.0, 0.0],
-        [-8.7173304301691801e-1, 0.0, 0.0, 0.0],
-        [-9.0338057013044082e-1, 5.4180672388095326e-2, 0.0, 0.0],
-        [2.4212380706095346e-1, -1.2232505839045147, 5.4526025533510214e-1, 0.0],
-    ])
-    b = np.array([2.4212380706095346e-1, -1.2232505839045147, 1.5452602553351020,
-                  4.3586652150845900e-1])
-    G = gamma_ij + gam * np.eye(4)
-    Gi = np.linalg.inv(G)
-    a = alpha @ Gi
-    C = np.diag(np.full(4, 1.0 / gam)) - Gi
-    m = b @ Gi
-    return gam, np.ascontiguousarray(a), np.ascontiguousarray(C), np.ascontiguousarray(m)
-
-
-ROS34PW2 = _ros34pw2()
-
-
-@nb.njit(cache=True)
-def _lu4(A, piv):
-    """In-place LU with partial pivoting of a 4 × 4 matrix."""
-    for k in range(4):
-        p = k
-        big = abs(A[k, k])
-        for i in range(k + 1, 4):
-            if abs(A[i, k]) > big:
-                big = abs(A[i, k])
-                p = i
-        piv[k] = p
-        if p != k:
-            for j in range(4):
-                t = A[k, j]
-                A[k, j] = A[p, j]
-                A[p, j] = t
-        d = 1.0 / A[k, k]
-        for i in range(k + 1, 4):
-            A[i, k] *= d
-            f = A[i, k]
-            for j in range(k + 1, 4):
-                A[i, j] -= f * A[k, j]
-
-
-@nb.njit(cache=True)
-def _solve4(LU, piv, b, o):
-    """Solve LU x = b[o:o+4] in place (after _lu4)."""
-    for k in range(4):
-        p = piv[k]
-        if p != k:
-            t = b[o + k]
-            b[o + k] = b[o + p]
-            b[o + p] = t
-    for i in range(1, 4):
-        s = b[o + i]
-        for j in range(i):
-            s -= LU[i, j] * b[o + j]
-        b[o + i] = s
-    for i in range(3, -1, -1):
-        s = b[o + i]
-        for j in range(i + 1, 4):
-            s -= LU[i, j] * b[o + j]
-        b[o + i] = s / LU[i, i]
-
-
-@nb.njit(cache=True)
-def _factor(y, u, p, hg, J, S, piv, hJq):
-    """Evaluate J at y; factorise S = I − hγ J_v − (hγ)² J_q; keep hγ J_q."""
-    _jac(y, u, p, J)
-    for i in range(4):
-        for j in range(4):
-            hJq[i, j] = hg * J[4 + i, j]
-            S[i, j] = -hg * J[4 + i, 4 + j] - hg * hJq[i, j]
-        S[i, i] += 1.0
-    _lu4(S, piv)
-
-
-@nb.njit(cache=True)
-def _ros_step(y, u, p, hg, a, Ch, m, S, piv, hJq, U, ytmp, g, r):
-    """One ROS34PW2 step in place on y (8,), with the factorisation from _factor.
-
-    Stage s solves (I − hγ J) U_s = hγ (g(y + Σ a_sj U_j) + Σ (c_sj / h) U_j) by
-    blocks: S U_v = r_v + hγ J_q r_q, then U_q = r_q + hγ U_v.
-    """
-    for s in range(4):
-        for k in range(8):
-            acc = y[k]
-            for j in range(s):
-                acc += a[s, j] * U[j, k]
-            ytmp[k] = acc
-        _rhs(ytmp, u, p, g)
-        for k in range(8):
-            acc = g[k]
-            for j in range(s):
-                acc += Ch[s, j] * U[j, k]
-            r[k] = hg * acc
-        for i in range(4):
-            acc = r[4 + i]
-            for j in range(4):
-                acc += hJq[i, j] * r[j]
-            r[4 + i] = acc
-        _solve4(S, piv, r, 4)
-        for i in range(4):
-            U[s, i] = r[i] + hg * r[4 + i]
-            U[s, 4 + i] = r[4 + i]
-    for k in range(8):
-        acc = y[k]
-        for j in range(4):
-            acc += m[j] * U[j, k]
-        y[k] = acc
-
-
-@nb.njit(cache=True)
-def _rk4_step(y, u, p, h, k1, k2, k3, k4, ytmp):
-    _rhs(y, u, p, k1)
-    for i in range(8):
-        ytmp[i] = y[i] + 0.5 * h * k1[i]
-    _rhs(ytmp, u, p, k2)
-    for i in range(8):
-        ytmp[i] = y[i] + 0.5 * h * k2[i]
-    _rhs(ytmp, u, p, k3)
-    for i in range(8):
-        ytmp[i] = y[i] + h * k3[i]
-    _rhs(ytmp, u, p, k4)
-    for i in range(8):
-        y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-
-
-@nb.njit(cache=True)
-def _one(y, u, p, h, nsteps, record, out, method, gam, a, C, m, jac_every):
-    """Integrate one sample; write states at the recorded step indices. Returns ok."""
-    J = np.empty((8, 8))
-    S = np.empty((4, 4))
-    hJq = np.empty((4, 4))
-    piv = np.empty(4, dtype=np.int64)
-    U = np.empty((4, 8))
-    ytmp = np.empty(8)
-    g = np.empty(8)
-    r = np.empty(8)
-    k2 = np.empty(8)
-    k3 = np.empty(8)
-    k4 = np.empty(8)
-    Ch = C / h
-    hg = h * gam
-    nrec = record.shape[0]
-    ri = 0
-    while ri < nrec and record[ri] == 0:
-        out[ri, :] = y
-        ri += 1
-    for step in range(1, nsteps + 1):
-        if method == 0:
-            if (step - 1) % jac_every == 0:
-                _factor(y, u, p, hg, J, S, piv, hJq)
-            _ros_step(y, u, p, hg, a, Ch, m, S, piv, hJq, U, ytmp, g, r)
-        else:
-            _rk4_step(y, u, p, h, g, k2, k3, k4, ytmp)
-        finite = True
-        for k in range(8):
-            if not math.isfinite(y[k]):
-                finite = False
-        if not finite:
-            for j in range(ri, nrec):
-                out[j, :] = np.nan
-            return False
-        while ri < nrec and record[ri] == step:
-            out[ri, :] = y
-            ri += 1
-    return True
-
-
-@nb.njit(cache=True, parallel=True)
-def _batch(y0, u, p, h, nsteps, record, out, ok, method, gam, a, C, m, jac_every):
-    n = u.shape[0]
-    for i in nb.prange(n):
-        y = y0[i].copy()
-        ok[i] = _one(y, u[i], p, h, nsteps, record, out[i], method, gam, a, C, m, jac_every)
-
-
 class Rollout:
     """Result of :func:`rollout`.
 
@@ -290,14 +95,20 @@ class Rollout:
     at : dict[float, ndarray]
         States at the requested fractions of the horizon, each (N, 8).
     ok : ndarray of bool, shape (N,)
-        False where the state became non-finite (the sample diverged).
+        False where the state became non-finite (the sample diverged) or, with
+        ``tol``, where the step size collapsed.
+    err : ndarray, shape (N, 8)
+        Accumulated embedded error estimate E (see :mod:`moth.rosenbrock`);
+        inf where not ok.
+    steps : ndarray of int, shape (N,)
+        Steps taken by each sample.
     """
 
-    def __init__(self, end, at, ok):
-        self.end, self.at, self.ok = end, at, ok
+    def __init__(self, end, at, ok, err, steps):
+        self.end, self.at, self.ok, self.err, self.steps = end, at, ok, err, steps
 
 
-_METHODS = {"ros34pw2": 0, "rk4": 1}
+_METHODS = ("ros34pw2", "rk4")
 
 
 def set_threads(n: int | None) -> None:
@@ -306,7 +117,8 @@ def set_threads(n: int | None) -> None:
 
 
 def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
-            fractions=(), method: str = "ros34pw2", full: bool = False, jac_every: int = 1):
+            fractions=(), method: str = "ros34pw2", full: bool = False, jac_every: int = 1,
+            tol: float | None = None):
     """Integrate N samples with constant controls over ``duration`` seconds.
 
     Parameters
@@ -319,25 +131,27 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
         Horizon [s], > 0.
     params : moth.model.Params
     steps : int, optional
-        Fixed steps over the horizon. Default: :data:`DEFAULT_STEPS` per 20 ms
-        (h = 20 µs), the accurate setting (scaled error ≤ 1e-5 against Radau at
-        rtol 1e-11, see the tests and the benchmark).
+        Fixed steps over the horizon. Default (when ``tol`` is not given either):
+        :data:`DEFAULT_STEPS` per 20 ms.
     fractions : sequence of float in (0, 1]
         Also return the states at these fractions of the horizon (e.g. 0.25);
-        ``steps × fraction`` must be an integer.
+        with ``steps``, ``steps × fraction`` must be an integer.
     method : {"ros34pw2", "rk4"}
         The L-stable Rosenbrock–W scheme (default), or classical RK4 (only
         stable for h below about 2.8/|λ_fast|; kept for the benchmark).
     full : bool
-        Return a :class:`Rollout` (end, fractions, ok) instead of the end states.
+        Return a :class:`Rollout` (end, fractions, ok, error estimate, steps)
+        instead of the end states.
     jac_every : int
-        Re-evaluate the Jacobian every ``jac_every`` steps (default every step).
-        ROS34PW2 is a W-method: it keeps order 3 with any approximation of the
-        Jacobian, and stays stable as long as the stiff joint mode is captured,
-        which a Jacobian from the rollout's start does (the stiff mode depends on
-        the flexion φ − θ, which the damper holds nearly still). The controller's
-        screening re-evaluates it every :data:`SCREEN_JAC_EVERY` steps: one Jacobian
-        per rollout at the default :data:`SCREEN_STEPS` (docs/decisions.md §D13).
+        With ``steps``: re-evaluate the Jacobian every ``jac_every`` steps
+        (default every step). ROS34PW2 is a W-method: it keeps order 3 with any
+        approximation of the Jacobian, and stays stable as long as the stiff
+        joint mode is captured, which a recent Jacobian does (the stiff mode
+        depends on the flexion φ − θ, which the damper holds nearly still).
+    tol : float, optional
+        Error-controlled steps instead: a step is accepted when its embedded
+        error estimate is ≤ ``tol`` in every component scaled by 1 cm, 1 rad,
+        100 cm/s, 100 rad/s. :data:`ACCURATE_TOL` is the accurate setting.
 
     Returns
     -------
@@ -348,11 +162,14 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
     --------
     >>> import numpy as np
     >>> from moth.model import params
-    >>> from moth.integrate import rollout
+    >>> from moth.integrate import ACCURATE_TOL, rollout
     >>> y0 = np.array([0, 0, np.pi / 2, 3 * np.pi / 2, 0, 0, 0, 0])
     >>> end = rollout(y0, np.zeros((1, 4)), 0.02, params(), steps=200)
     >>> round(float(end[0, 1]), 4)  # free fall: y = −g t²/2
     -0.196
+    >>> r = rollout(y0, np.zeros((1, 4)), 0.02, params(), tol=ACCURATE_TOL, full=True)
+    >>> round(float(r.end[0, 1]), 4), bool(r.ok[0])
+    (-0.196, True)
     """
     if not isinstance(params, Params):
         raise ValueError("params: expected a moth.model.Params from moth.model.params()")
@@ -370,38 +187,56 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
         raise ValueError(f"duration: expected a positive number of seconds, got {duration!r}")
     if method not in _METHODS:
         raise ValueError(f"method: expected one of {sorted(_METHODS)}, got {method!r}")
-    if steps is None:
-        steps = max(1, round(DEFAULT_STEPS * duration / 0.02))
-    if int(steps) != steps or steps < 1:
+    if tol is not None:
+        if steps is not None:
+            raise ValueError("steps and tol: give one of them (fixed or error-controlled steps)")
+        if method != "ros34pw2":
+            raise ValueError("tol: error-controlled steps need method='ros34pw2'")
+        if not (isinstance(tol, (int, float)) and math.isfinite(tol) and 0 < tol < 1):
+            raise ValueError(f"tol: expected a number in (0, 1), got {tol!r}")
+    elif steps is None:
+        steps = max(1, int(round(DEFAULT_STEPS * duration / 0.02)))
+    if steps is not None and (isinstance(steps, bool) or int(steps) != steps or steps < 1):
         raise ValueError(f"steps: expected a positive integer, got {steps!r}")
-    if int(jac_every) != jac_every or jac_every < 1:
+    if isinstance(jac_every, bool) or int(jac_every) != jac_every or jac_every < 1:
         raise ValueError(f"jac_every: expected a positive integer, got {jac_every!r}")
-    steps = int(steps)
-    rec = []
     for f in fractions:
-        k = f * steps
-        if not (0 < f <= 1) or abs(k - round(k)) > 1e-9:
+        if not (0 < f <= 1):
+            raise ValueError(f"fractions: {f!r} is not in (0, 1]")
+        if steps is not None and abs(f * steps - round(f * steps)) > 1e-9:
             raise ValueError(f"fractions: {f!r} × steps ({steps}) must be an integer step in (0, steps]")
-        rec.append(round(k))
-    rec.append(steps)
-    order = np.argsort(rec, kind="stable")
-    record = np.array(sorted(rec), dtype=np.int64)
-    out = np.empty((n, len(record), 8))
+    marks = sorted(set(float(f) for f in fractions) | {1.0})
+    slot = {f: i for i, f in enumerate(marks)}
+    out = np.empty((n, len(marks), 8))
     ok = np.empty(n, dtype=np.bool_)
-    gam, a, C, m = ROS34PW2
-    _batch(y0, body_controls(u), constants(params), duration / steps, steps, record, out, ok,
-           _METHODS[method], gam, a, C, m, int(jac_every))
-    by_slot = {}
-    for slot, idx in enumerate(order):
-        by_slot[idx] = out[:, slot, :]
-    end = by_slot[len(rec) - 1]
+    err = np.empty((n, 8))
+    nst = np.empty(n, dtype=np.int64)
+    ub = body_controls(u)
+    c = constants(params)
+    gam, a, C, m, e = rosenbrock.ROS34PW2
+    if tol is not None:
+        t_rec = np.array([f * duration for f in marks])
+        rosenbrock.adaptive_batch(y0, ub, c, t_rec, float(tol), duration / 50.0, MAX_STEPS, out, ok,
+                                  err, nst, gam, a, C, m, e)
+    else:
+        steps = int(steps)
+        record = np.array([int(round(f * steps)) for f in marks], dtype=np.int64)
+        if method == "ros34pw2":
+            rosenbrock.fixed_batch(y0, ub, c, duration / steps, steps, record, out, ok, err,
+                                   int(jac_every), full, gam, a, C, m, e)
+        else:
+            rosenbrock.rk4_batch(y0, ub, c, duration / steps, steps, record, out, ok)
+            err[:] = np.where(ok[:, None], np.nan, np.inf)
+        nst[:] = steps
+    bad = ~ok
+    if bad.any():
+        out[bad] = np.nan
+    end = out[:, slot[1.0], :]
     if not full:
         return end
-    at = {f: by_slot[i] for i, f in enumerate(fractions)}
-    return Rollout(end, at, ok)
+    at = {f: out[:, slot[float(f)], :] for f in fractions}
+    return Rollout(end, at, ok, err, nst)
 
-
-nb.config.CACHE_DIR = _PREVIOUS_CACHE_DIR
 
 if os.environ.get("MOTH_THREADS"):
     set_threads(int(os.environ["MOTH_THREADS"]))
