@@ -12,10 +12,8 @@ Every re-plan (every ``execute × horizon`` = 5 ms by default) the controller
 Screening and the recorded flight
 ---------------------------------
 Step 2 runs at a cheap *screening* setting (:data:`moth.integrate.SCREEN_STEPS`
-steps per horizon, the Jacobian re-evaluated every
-:data:`moth.integrate.SCREEN_JAC_EVERY` steps: once per rollout when
-screen_steps ≤ 10; docs/decisions.md §D13). The ``refine`` best screened
-samples are then re-integrated at the accurate setting (:data:`moth.integrate.DEFAULT_STEPS`, scaled error
+steps per horizon, one Jacobian per rollout). The ``refine`` best screened samples are then re-integrated
+at the accurate setting (:data:`moth.integrate.DEFAULT_STEPS`, scaled error
 ≤ 1e-5 against Radau), re-scored, and the best of those is the winner. What the
 flight records (the next initial state, the predicted end state, the loss and
 the metrics) always comes from the accurate re-integration. With
@@ -41,7 +39,8 @@ import numpy as np
 from moth import goal as goal_mod
 from moth import metrics
 from moth.flight import Flight
-from moth.integrate import DEFAULT_STEPS, SCREEN_JAC_EVERY, SCREEN_STEPS, rollout
+from moth.integrate import ACCURATE_TOL
+from moth.selection import MID_STEPS, SAFETY, SCREEN_STEPS, select
 from moth.model import Params
 
 __all__ = ["WEIGHTS", "ControlBox", "Flight", "FlightError", "draw_controls", "fly", "loss"]
@@ -88,6 +87,14 @@ def draw_controls(rng: np.random.Generator, n: int, box: ControlBox, wing_torque
     return u
 
 
+def _weight_vector(weights=None) -> np.ndarray:
+    """Loss weights as a vector over the 8 state components (0 where not penalised)."""
+    w = np.zeros(8)
+    for name, wk in (WEIGHTS if weights is None else weights).items():
+        w[_W_INDEX[name]] = wk
+    return w
+
+
 def loss(end, goal, weights=None) -> np.ndarray:
     """Loss of eq. 3: Σ w_k (s_k − goal_k)² over x, y, θ, ẋ, ẏ, θ̇; inf where not finite."""
     w = WEIGHTS if weights is None else weights
@@ -107,7 +114,7 @@ class FlightError(RuntimeError):
         self.flight = flight
 
 
-def _validate(duration, samples, horizon, execute, screen_steps, steps, refine):
+def _validate(duration, samples, horizon, execute, screen_steps, mid_steps, tol, safety):
     if isinstance(samples, bool) or int(samples) != samples or samples < 1:
         raise ValueError(f"samples: expected an integer ≥ 1, got {samples!r}")
     if not (math.isfinite(horizon) and horizon > 0):
@@ -116,19 +123,24 @@ def _validate(duration, samples, horizon, execute, screen_steps, steps, refine):
         raise ValueError(f"execute: expected a fraction in (0, 1], got {execute!r}")
     if not (math.isfinite(duration) and duration > 0):
         raise ValueError(f"duration: expected a positive number of seconds, got {duration!r}")
-    for name, v in (("steps", steps), ("screen_steps", screen_steps)):
-        if v is not None and (int(v) != v or v < 1):
-            raise ValueError(f"{name}: expected a positive integer, got {v!r}")
-    if abs(steps * execute - round(steps * execute)) > 1e-9:
-        raise ValueError(f"steps × execute must be an integer (steps={steps}, execute={execute})")
-    if int(refine) != refine or refine < 1:
-        raise ValueError(f"refine: expected an integer ≥ 1, got {refine!r}")
+    for name, v in (("screen_steps", screen_steps), ("mid_steps", mid_steps)):
+        if v is not None and (isinstance(v, bool) or int(v) != v or v < 1):
+            raise ValueError(f"{name}: expected a positive integer or None, got {v!r}")
+    if not (math.isfinite(tol) and 0 < tol < 1):
+        raise ValueError(f"tol: expected a number in (0, 1), got {tol!r}")
+    try:
+        ok = len(safety) == 2 and all(math.isfinite(v) and v >= 1 for v in safety)
+    except TypeError:
+        ok = False
+    if not ok:
+        raise ValueError(f"safety: expected two numbers ≥ 1 (tiers 0 and 1), got {safety!r}")
 
 
 def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: float = 0.02,
         execute: float = 0.25, seed: int = 0, weights: dict | None = None,
         box: ControlBox | None = None, screen_steps: int | None = SCREEN_STEPS,
-        steps: int | None = None, refine: int = 8, y0=None, progress: bool = False) -> Flight:
+        mid_steps: int | None = MID_STEPS, tol: float = ACCURATE_TOL, safety: tuple = SAFETY,
+        y0=None, progress: bool = False) -> Flight:
     """Fly the moth after the flower for ``duration`` seconds.
 
     Parameters
@@ -148,12 +160,14 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
         Loss weights by state name (x, y, theta, xd, yd, thetad); default Table A3.
     box : ControlBox, optional
         Control ranges; default the `paper-text` box (docs/decisions.md §D7).
-    screen_steps : int or None
-        Steps per horizon for screening all samples; None screens at the accurate setting.
-    steps : int, optional
-        Steps per horizon of the accurate setting; default DEFAULT_STEPS per 20 ms.
-    refine : int
-        How many of the best screened samples are re-integrated accurately.
+    screen_steps, mid_steps : int or None
+        Fixed steps per horizon of the selection's cheap tiers (see
+        :mod:`moth.selection`); None skips a tier; both None integrate every
+        sample at the accurate setting (the brute-force reference).
+    tol : float
+        Tolerance of the accurate setting (default :data:`moth.integrate.ACCURATE_TOL`).
+    safety : (float, float)
+        Safety factors on the cheap tiers' error estimates (default :data:`moth.selection.SAFETY`).
     y0 : array (8,), optional
         Initial state; default at rest at the origin, θ₀ = params.theta0, φ₀ = params.phi0.
     progress : bool
@@ -177,12 +191,11 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
         unknown = set(weights) - set(_W_INDEX)
         if unknown:
             raise ValueError(f"weights: unknown names {sorted(unknown)}; expected {sorted(_W_INDEX)}")
-    if steps is None:
-        steps = max(4, round(DEFAULT_STEPS * horizon / 0.02))
-    _validate(duration, samples, horizon, execute, screen_steps, steps, refine)
-    samples, steps, refine = int(samples), int(steps), min(int(refine), int(samples))
-    if screen_steps is not None:
-        screen_steps = int(screen_steps)
+    _validate(duration, samples, horizon, execute, screen_steps, mid_steps, tol, safety)
+    samples = int(samples)
+    screen_steps = None if screen_steps is None else int(screen_steps)
+    mid_steps = None if mid_steps is None else int(mid_steps)
+    w = _weight_vector(weights)
     dt = execute * horizon
     n = math.ceil(duration / dt - 1e-9)
     if y0 is None:
@@ -199,10 +212,11 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
     goals = goal_mod.goal_state(times[:-1] + horizon)
     losses = np.full(n, np.nan)
     diverged = np.zeros(n, dtype=np.int64)
-    refined = np.zeros(n, dtype=np.int64)
+    tiers = np.zeros((n, 3), dtype=np.int64)
     settings = {"duration": duration, "samples": samples, "horizon": horizon, "execute": execute,
                 "screen_steps": screen_steps if screen_steps is not None else -1,
-                "steps": steps, "refine": refine, "weights": dict(weights or WEIGHTS),
+                "mid_steps": mid_steps if mid_steps is not None else -1,
+                "tol": float(tol), "safety": [float(v) for v in safety], "weights": dict(weights or WEIGHTS),
                 "box": {k: [float(x) for x in v] for k, v in dataclasses.asdict(box).items()}}
 
     def result(k, complete):
@@ -210,7 +224,7 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
         w = metrics.work(controls[:k], start, end, params.L3)
         return Flight(times=times[:k + 1], states=states[:k + 1], controls=controls[:k],
                       predicted=end, goal=goals[:k], loss=losses[:k], diverged=diverged[:k],
-                      refined=refined[:k],
+                      refined=tiers[:k, 2],
                       tracking_error=metrics.tracking_error(end, goals[:k], params.body_length),
                       work=w, cost_of_transport=metrics.cost_of_transport(w, start, end, params.m1,
                                                                          params.g),
@@ -226,32 +240,17 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
         for k in range(n):
             rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(k,)))
             u = draw_controls(rng, samples, box, params.wing_torque)
-            g = goals[k]
-            if screen_steps is not None:
-                screened = rollout(y, u, horizon, params, steps=screen_steps,
-                                   jac_every=min(SCREEN_JAC_EVERY, screen_steps))
-                lk = loss(screened, g, weights)
-                diverged[k] = int(np.sum(~np.isfinite(screened).all(axis=1)))
-                finite = np.flatnonzero(np.isfinite(lk))
-                if finite.size == 0:
-                    raise FlightError(f"re-plan {k} (t = {times[k]:.4f} s): all {samples} samples "
-                                      "diverged", result(k, False))
-                best = finite[np.argsort(lk[finite], kind="stable")[:refine]]
-            else:
-                best = np.arange(samples)
-            acc = rollout(y, u[best], horizon, params, steps=steps, fractions=(execute,), full=True)
-            refined[k] = len(best)
-            la = loss(acc.end, g, weights)
-            if screen_steps is None:
-                diverged[k] = int(np.sum(~acc.ok))
-            if not np.any(np.isfinite(la)):
-                raise FlightError(f"re-plan {k} (t = {times[k]:.4f} s): every candidate diverged",
-                                  result(k, False))
-            j = int(np.argmin(la))
-            controls[k] = u[best[j]]
-            predicted[k] = acc.end[j]
-            losses[k] = la[j]
-            y = acc.at[execute][j].copy()
+            sel = select(y, u, goals[k], params, horizon, execute, w, screen_steps=screen_steps,
+                         mid_steps=mid_steps, tol=tol, safety=safety)
+            if sel is None:
+                raise FlightError(f"re-plan {k} (t = {times[k]:.4f} s): all {samples} samples "
+                                  "diverged", result(k, False))
+            diverged[k] = sel.diverged
+            tiers[k] = sel.tiers
+            controls[k] = u[sel.index]
+            predicted[k] = sel.end
+            losses[k] = sel.loss
+            y = sel.at.copy()
             states[k + 1] = y
             if bar is not None:
                 bar.update(1)

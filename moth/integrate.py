@@ -41,7 +41,6 @@ from moth.model import Params
 
 __all__ = [
     "ACCURATE_TOL",
-    "DEFAULT_STEPS",
     "SCREEN_JAC_EVERY",
     "SCREEN_STEPS",
     "Rollout",
@@ -52,9 +51,7 @@ __all__ = [
 ]
 
 #: Local error tolerance (scaled by 1 cm, 1 rad, 100 cm/s, 100 rad/s) of the accurate setting.
-ACCURATE_TOL = 1e-8
-#: Fixed steps per 20 ms horizon used when neither ``steps`` nor ``tol`` is given (h = 20 µs).
-DEFAULT_STEPS = 1000
+ACCURATE_TOL = 1e-7
 #: Steps per 20 ms horizon for the screening setting of the controller (h = 2 ms).
 SCREEN_STEPS = 10
 #: Steps between Jacobian updates in the screening setting (one per rollout at 10 steps).
@@ -131,8 +128,8 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
         Horizon [s], > 0.
     params : moth.model.Params
     steps : int, optional
-        Fixed steps over the horizon. Default (when ``tol`` is not given either):
-        :data:`DEFAULT_STEPS` per 20 ms.
+        Fixed steps over the horizon. When neither ``steps`` nor ``tol`` is
+        given, the accurate setting (``tol=ACCURATE_TOL``) is used.
     fractions : sequence of float in (0, 1]
         Also return the states at these fractions of the horizon (e.g. 0.25);
         with ``steps``, ``steps × fraction`` must be an integer.
@@ -187,6 +184,10 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
         raise ValueError(f"duration: expected a positive number of seconds, got {duration!r}")
     if method not in _METHODS:
         raise ValueError(f"method: expected one of {sorted(_METHODS)}, got {method!r}")
+    if tol is not None and steps is not None:
+        raise ValueError("steps and tol: give one of them (fixed or error-controlled steps)")
+    if steps is None and tol is None:
+        tol = ACCURATE_TOL
     if tol is not None:
         if steps is not None:
             raise ValueError("steps and tol: give one of them (fixed or error-controlled steps)")
@@ -194,8 +195,6 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
             raise ValueError("tol: error-controlled steps need method='ros34pw2'")
         if not (isinstance(tol, (int, float)) and math.isfinite(tol) and 0 < tol < 1):
             raise ValueError(f"tol: expected a number in (0, 1), got {tol!r}")
-    elif steps is None:
-        steps = max(1, int(round(DEFAULT_STEPS * duration / 0.02)))
     if steps is not None and (isinstance(steps, bool) or int(steps) != steps or steps < 1):
         raise ValueError(f"steps: expected a positive integer, got {steps!r}")
     if isinstance(jac_every, bool) or int(jac_every) != jac_every or jac_every < 1:

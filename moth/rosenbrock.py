@@ -24,8 +24,10 @@ diagonal from the joint damper; a lane whose pivot falls below
 
 Error estimate
 --------------
-Each step's embedded difference d = y₁ − ŷ₁ estimates the local error of the
-order-2 solution, an overestimate of the order-3 one. Along a rollout the
+Each step's embedded difference y₁ − ŷ₁, filtered as d = (I − hγJ)⁻¹ (y₁ − ŷ₁)
+(Shampine's filter, which removes the stiff joint transient that only ŷ₁
+keeps), estimates the local error of the order-2 solution, an overestimate of
+the order-3 one. Along a rollout the
 estimates are accumulated with the kinematic coupling q̇ = v:
 E_v ← E_v + |d_v|, E_q ← E_q + |d_q| + h E_v. :mod:`moth.control` multiplies E
 by a safety factor to bound the screened loss.
@@ -187,8 +189,24 @@ def _ros_step(y, ub, c, hg, gam, a, C, m, e, refresh, S, hJq, dinv, jac, U, ytmp
         for lane in range(n):
             y1[k, lane] = y[k, lane] + m[0] * U[0, k, lane] + m[1] * U[1, k, lane] \
                 + m[2] * U[2, k, lane] + m[3] * U[3, k, lane]
-            d[k, lane] = e[0] * U[0, k, lane] + e[1] * U[1, k, lane] \
-                + e[2] * U[2, k, lane] + e[3] * U[3, k, lane]
+    # Filtered error estimate d = (I − hγ J)⁻¹ (y1 − ŷ1) (Shampine): the plain
+    # difference keeps the stiff joint transient that the L-stable y1 damps and
+    # the embedded ŷ1 does not, so it would not shrink with h.
+    for i in range(4):
+        for lane in range(n):
+            rq[i, lane] = e[0] * U[0, i, lane] + e[1] * U[1, i, lane] \
+                + e[2] * U[2, i, lane] + e[3] * U[3, i, lane]
+            rv[i, lane] = e[0] * U[0, 4 + i, lane] + e[1] * U[1, 4 + i, lane] \
+                + e[2] * U[2, 4 + i, lane] + e[3] * U[3, 4 + i, lane]
+    for i in range(4):
+        for j in range(4):
+            for lane in range(n):
+                rv[i, lane] += hJq[i, j, lane] * rq[j, lane]
+    _solve(S, dinv, rv, n)
+    for i in range(4):
+        for lane in range(n):
+            d[i, lane] = rq[i, lane] + hg[lane] * rv[i, lane]
+            d[4 + i, lane] = rv[i, lane]
     return bad
 
 

@@ -11,8 +11,8 @@ pure arithmetic and selects:
    |r| ≤ π/4 (coefficients from fdlibm, Sun Microsystems 1993);
 3. the quadrant k mod 4 selects ± sin r or ± cos r.
 
-Error: ≤ 1 ulp of the result for |x| ≲ 1.6e6 rad (tested against numpy at
-1e5 random points, ``tests/test_sincos.py``). Beyond that range the reduction
+Error: ≤ 2 ulp of the result for |x| ≲ 1.6e6 rad (tested against numpy's
+libm at 1e5 random points, ``tests/test_sincos.py``); ±inf and NaN give NaN. Beyond that range the reduction
 loses bits; angles in a 20 ms rollout stay far below it.
 """
 
@@ -54,7 +54,8 @@ def sin_cos(x):
     q = int(k - 4.0 * math.floor(k * 0.25))  # k mod 4 in {0, 1, 2, 3}
     sn = s if q == 0 else (c if q == 1 else (-s if q == 2 else -c))
     cs = c if q == 0 else (-s if q == 1 else (-c if q == 2 else s))
-    return sn, cs
+    nan_if_inf = 0.0 * x  # 0 for finite x, NaN for ±inf and NaN
+    return sn + nan_if_inf, cs + nan_if_inf
 
 
 @compiled

@@ -1,4 +1,5 @@
-"""The batched ROS34PW2 rollouts: accuracy against Radau, convergence order, divergence, shapes."""
+"""The batched ROS34PW2 rollouts: accuracy against Radau, convergence order, error estimates,
+independence from the batch and the threads, divergence, shapes."""
 
 import math
 
@@ -6,21 +7,66 @@ import numpy as np
 import pytest
 
 from moth.control import ControlBox, draw_controls
-from moth.integrate import DEFAULT_STEPS, rollout, set_threads
+from moth.integrate import ACCURATE_TOL, rollout, set_threads
 from moth.model import params
 from moth.reference import reference_rollout, scaled_error
+from moth.selection import SAFETY
 
 Y0 = np.array([0.0, 0.0, math.pi / 2, 3 * math.pi / 2, 0.0, 0.0, 0.0, 0.0])
 
 
+PAPER_TEXT = ControlBox()
+AUTHORS_CODE = ControlBox(tau_abdo=(-1e6, 1e6))
+
+
+def _hard_controls(box, n, seed):
+    """n random controls from the box plus the extremes: full force and ± the largest torques."""
+    u = draw_controls(np.random.default_rng(seed), n, box, True)
+    lo, hi = box.tau_abdo
+    extremes = np.array([[box.F[1], 0.3, hi, box.tau_wing[1]], [box.F[1], 4.0, lo, box.tau_wing[0]],
+                         [box.F[1], 2.0, hi, box.tau_wing[0]]])
+    return np.vstack([u, extremes])
+
+
 @pytest.mark.parametrize("abdomen", ["regular", "reduced"])
-def test_accuracy_against_radau(abdomen):
-    """Every sample's end state is within 1e-5 (scaled) of Radau at rtol 1e-11 (issue 3)."""
+@pytest.mark.parametrize("box", [PAPER_TEXT, AUTHORS_CODE], ids=["paper-text", "authors-code"])
+def test_accuracy_against_radau(abdomen, box):
+    """The accurate setting is within 1e-5 (scaled) of Radau at rtol 1e-11, at the end and at 25 %,
+    for both abdomen sizes and both control boxes, fast-spinning samples included (issue 12)."""
     p = params("fa", abdomen)
-    u = draw_controls(np.random.default_rng(42), 4, ControlBox(), True)
-    ref = reference_rollout(Y0, u, 0.02, p)
-    err = scaled_error(rollout(Y0, u, 0.02, p), ref)
+    u = _hard_controls(box, 5, 42)
+    ref = reference_rollout(Y0, u, 0.02, p, t_eval=[0.005, 0.02])
+    r = rollout(Y0, u, 0.02, p, fractions=(0.25,), full=True)
+    assert r.ok.all()
+    err = np.maximum(scaled_error(r.end, ref[:, 1]), scaled_error(r.at[0.25], ref[:, 0]))
     assert np.all(err <= 1e-5), err
+    if abdomen == "reduced" and box is AUTHORS_CODE:
+        assert np.max(np.abs(ref[:, 1, 7])) > 1000  # the extremes really spin the abdomen
+
+
+@pytest.mark.parametrize("abdomen", ["regular", "reduced"])
+@pytest.mark.parametrize("box", [PAPER_TEXT, AUTHORS_CODE], ids=["paper-text", "authors-code"])
+def test_error_estimate_with_safety_bounds_the_cheap_tiers(abdomen, box):
+    """SAFETY × the accumulated error estimate bounds the true error of the selection's cheap tiers
+    (10 and 40 steps per 20 ms), the premise of the certified selection (moth.selection)."""
+    p = params("fa", abdomen)
+    u = _hard_controls(box, 300, 7)
+    exact = rollout(Y0, u, 0.02, p)
+    loss_parts = [0, 1, 2, 4, 5, 6]  # the components the loss weighs
+    for steps, safety in ((10, SAFETY[0]), (40, SAFETY[1])):
+        r = rollout(Y0, u, 0.02, p, steps=steps, jac_every=10, full=True)
+        err = np.abs(r.end - exact)[:, loss_parts]
+        bound = safety * r.err[:, loss_parts]
+        assert r.ok.all()
+        assert np.all(err <= bound + 1e-9), (steps, np.max(err / bound))
+
+
+def test_error_controlled_steps_converge_with_the_tolerance():
+    p = params("fa", "reduced")
+    u = _hard_controls(AUTHORS_CODE, 2, 1)
+    ref = reference_rollout(Y0, u, 0.02, p)
+    errs = [np.max(scaled_error(rollout(Y0, u, 0.02, p, tol=t), ref)) for t in (1e-5, 1e-6, 1e-7)]
+    assert errs[0] > errs[1] > errs[2] and errs[2] < 1e-5, errs
 
 
 def test_third_order_convergence():
@@ -70,22 +116,50 @@ def test_diverged_samples_are_marked():
     np.testing.assert_array_equal(r.end[[0, 2]], rollout(Y0, u[[0, 2]], 0.02, p, steps=20))
 
 
-def test_thread_count_does_not_change_results():
+@pytest.mark.parametrize("kw", [{"steps": 40}, {"steps": 20, "jac_every": 10}, {}],
+                         ids=["fixed", "frozen-jacobian", "accurate"])
+def test_thread_count_does_not_change_results(kw):
     p = params("ua", "reduced")
-    u = draw_controls(np.random.default_rng(8), 64, ControlBox(), False)
+    u = draw_controls(np.random.default_rng(8), 150, AUTHORS_CODE, False)
     set_threads(1)
-    a = rollout(Y0, u, 0.02, p, steps=40)
+    a = rollout(Y0, u, 0.02, p, full=True, fractions=(0.25,), **kw)
     set_threads(2)
-    b = rollout(Y0, u, 0.02, p, steps=40)
+    b = rollout(Y0, u, 0.02, p, full=True, fractions=(0.25,), **kw)
     set_threads(None)
-    np.testing.assert_array_equal(a, b)
+    for x, y in ((a.end, b.end), (a.at[0.25], b.at[0.25]), (a.err, b.err), (a.steps, b.steps)):
+        np.testing.assert_array_equal(x, y)
 
 
-def test_default_steps_scale_with_duration():
+@pytest.mark.parametrize("kw", [{"steps": 40}, {"steps": 20, "jac_every": 10}, {}],
+                         ids=["fixed", "frozen-jacobian", "accurate"])
+def test_a_sample_does_not_depend_on_its_batch(kw):
+    """Alone, or at any place of a batch of any size, a sample gives the same bits (SIMD lanes)."""
+    p = params("fs", "reduced")
+    u = draw_controls(np.random.default_rng(12), 131, AUTHORS_CODE, True)
+    whole = rollout(Y0, u, 0.02, p, full=True, **kw)
+    for i in (0, 63, 64, 130):
+        alone = rollout(Y0, u[i:i + 1], 0.02, p, full=True, **kw)
+        np.testing.assert_array_equal(alone.end[0], whole.end[i])
+        np.testing.assert_array_equal(alone.err[0], whole.err[i])
+    shuffled = np.random.default_rng(0).permutation(131)
+    again = rollout(Y0, u[shuffled], 0.02, p, **kw)
+    np.testing.assert_array_equal(again, whole.end[shuffled])
+
+
+def test_default_is_the_accurate_setting():
     p = params()
-    u = np.array([[2e4, 1.0, 0.0, 0.0]])
-    np.testing.assert_array_equal(rollout(Y0, u, 0.01, p),
-                                  rollout(Y0, u, 0.01, p, steps=DEFAULT_STEPS // 2))
+    u = np.array([[2e4, 1.0, 0.0, 0.0], [4e4, 5.0, -9e4, 9e4]])
+    np.testing.assert_array_equal(rollout(Y0, u, 0.01, p), rollout(Y0, u, 0.01, p, tol=ACCURATE_TOL))
+
+
+def test_error_controlled_states_at_fractions_are_accurate():
+    p = params("fa")
+    u = draw_controls(np.random.default_rng(4), 3, AUTHORS_CODE, True)
+    r = rollout(Y0, u, 0.02, p, fractions=(0.25, 0.5), full=True)
+    ref = reference_rollout(Y0, u, 0.02, p, t_eval=[0.005, 0.01])
+    assert np.all(scaled_error(r.at[0.25], ref[:, 0]) <= 1e-5)
+    assert np.all(scaled_error(r.at[0.5], ref[:, 1]) <= 1e-5)
+    assert np.all(r.steps > 10)
 
 
 @pytest.mark.parametrize("kw, match", [
@@ -96,6 +170,10 @@ def test_default_steps_scale_with_duration():
     ({"fractions": (0.33,), "steps": 10}, "fractions"),
     ({"method": "euler"}, "method"),
     ({"jac_every": 0}, "jac_every"),
+    ({"tol": 1e-7}, "steps and tol"),
+    ({"steps": None, "tol": 0.0}, "tol"),
+    ({"steps": None, "tol": float("nan")}, "tol"),
+    ({"steps": None, "tol": 1e-6, "method": "rk4"}, "tol"),
 ])
 def test_bad_input(kw, match):
     args = {"y0": Y0, "u": np.zeros((2, 4)), "duration": 0.02, "params": params(), "steps": 8}

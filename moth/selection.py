@@ -1,0 +1,197 @@
+"""Certified choice of the best sample of a re-plan.
+
+The paper's controller keeps, among N constant controls, the one whose end
+state has the lowest loss (eq. 3). Integrating all N samples at the accurate
+setting (:data:`moth.integrate.ACCURATE_TOL`) and taking the argmin defines
+the *exact* winner. :func:`select` returns that same winner while integrating
+accurately only the samples that could be it.
+
+The argument
+------------
+Each sample is integrated at increasing accuracy, by tiers:
+
+0. all samples at the screening setting (``screen_steps`` fixed steps per
+   horizon, one Jacobian per 10 steps);
+1. the survivors at ``mid_steps`` fixed steps (Jacobian every 10 steps);
+2. the survivors at the accurate setting.
+
+Tiers 0 and 1 return the accumulated embedded error estimate E of every
+sample (:mod:`moth.rosenbrock`). With δ = ``safety`` · E taken as a bound on
+the end state's error, the loss L = Σ w_k (s_k − g_k)² of the accurate end
+state lies in [Σ w_k max(0, |s_k − g_k| − δ_k)², Σ w_k (|s_k − g_k| + δ_k)²].
+A sample at the accurate tier has the interval [L, L]. A sample is promoted to
+the next tier while its lower bound is ≤ the smallest upper bound of all
+samples. The loop stops when every sample not integrated accurately has a
+lower bound above the best accurate loss; so, if the bounds hold, no sample
+left out can beat the winner, and the winner is the exact one (ties go to the
+lowest index, as ``argmin`` does).
+
+Samples that are not finite at a cheap tier get the interval [0, ∞) and are
+promoted, so a sample that only the accurate setting can integrate is never
+lost.
+
+The bounds hold when δ bounds the true error. The embedded estimate is an
+*estimate*: at 10 steps per 20 ms it can fall below the true error by up to
+6× on the hardest samples (reduced abdomen, authors-code torques; measured
+against Radau in ``tests/test_selection.py`` and ``scripts/bench.py``), so
+:data:`SAFETY` = 20 keeps a margin of more than 3×. ``tests/test_selection.py``
+checks the outcome, not just the bound: at states from real flights of several
+groups under both control presets, integrating every sample accurately picks
+the same winner.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from moth.integrate import ACCURATE_TOL, rollout
+from moth.model import Params
+
+__all__ = ["MID_STEPS", "SAFETY", "SCREEN_STEPS", "Selection", "loss_bounds", "select"]
+
+#: Safety factors on the embedded error estimate of tiers 0 and 1 (see the module docstring).
+SAFETY = (50.0, 20.0)
+#: Fixed steps per 20 ms of tier 0 (all samples).
+SCREEN_STEPS = 10
+#: Fixed steps per 20 ms of tier 1.
+MID_STEPS = 40
+_JAC_EVERY = 10
+
+
+@dataclasses.dataclass(frozen=True)
+class Selection:
+    """The winner of a re-plan and what it cost.
+
+    Attributes
+    ----------
+    index : int
+        Winner's row in the controls.
+    end, at : ndarray (8,)
+        Its accurate state at the horizon's end and at the execute fraction.
+    loss : float
+        Its accurate loss.
+    tiers : tuple of int
+        Samples integrated at tier 0, 1 and 2 (the accurate setting).
+    diverged : int
+        Samples not finite at tier 0.
+    """
+
+    index: int
+    end: np.ndarray
+    at: np.ndarray
+    loss: float
+    tiers: tuple
+    diverged: int
+
+    @property
+    def refined(self) -> int:
+        """Samples integrated at the accurate setting."""
+        return self.tiers[-1]
+
+
+def _weight_vector(weights, index):
+    w = np.zeros(8)
+    for name, value in weights.items():
+        w[index[name]] = value
+    return w
+
+
+def loss_bounds(end, err, goal, w, safety):
+    """Lower and upper bounds of the loss Σ w_k (s_k − g_k)² given |error_k| ≤ safety · err_k.
+
+    ``end`` and ``err`` (N, 8), goal (8,) (entries with w_k = 0 are ignored,
+    NaN allowed there), w (8,). Rows that are not finite get [0, inf).
+    """
+    mask = w > 0
+    dev = np.abs(end[:, mask] - goal[mask])
+    delta = safety * err[:, mask]
+    lo = (np.maximum(dev - delta, 0.0) ** 2) @ w[mask]
+    hi = ((dev + delta) ** 2) @ w[mask]
+    bad = ~(np.isfinite(lo) & np.isfinite(hi))
+    lo[bad] = 0.0
+    hi[bad] = np.inf
+    return lo, hi
+
+
+def select(y, u, goal, params: Params, horizon: float, execute: float, w, *,
+           screen_steps: int | None = SCREEN_STEPS, mid_steps: int | None = MID_STEPS,
+           tol: float = ACCURATE_TOL, safety: tuple = SAFETY) -> Selection | None:
+    """The sample of ``u`` whose accurate end state has the lowest loss (certified).
+
+    Parameters
+    ----------
+    y : array (8,)
+        Initial state of every sample.
+    u : array (N, 4)
+        Controls.
+    goal : array (8,)
+        Goal at the horizon's end.
+    params : moth.model.Params
+    horizon : float
+        [s].
+    execute : float
+        Fraction of the horizon whose state is returned as ``at``.
+    w : array (8,)
+        Loss weight of each state component.
+    screen_steps, mid_steps : int or None
+        Steps of tiers 0 and 1 per horizon; None skips the tier (with both None,
+        every sample is integrated accurately: the brute-force reference).
+    tol : float
+        Tolerance of the accurate setting.
+    safety : float
+        Safety factor on the error estimate.
+
+    Returns
+    -------
+    Selection, or None if every sample diverged at the accurate setting.
+    """
+    n = u.shape[0]
+    lo = np.zeros(n)
+    hi = np.full(n, np.inf)
+    tier = np.zeros(n, dtype=np.int64)  # the next tier each sample would go to
+    counts = [0, 0, 0]
+    cheap = [(k, s) for k, s in ((0, screen_steps), (1, mid_steps)) if s is not None]
+    if cheap:
+        tier[:] = cheap[0][0]
+    else:
+        tier[:] = 2
+    acc_end = np.full((n, 8), np.nan)
+    acc_at = np.full((n, 8), np.nan)
+    diverged = 0
+    best = np.inf
+    while True:
+        threshold = min(float(hi.min()), best)
+        cand = np.flatnonzero((lo <= threshold) & (tier <= 2))
+        if cand.size == 0:
+            break
+        k = int(tier[cand].min())
+        batch = cand[tier[cand] == k]
+        if k < 2:
+            steps = screen_steps if k == 0 else mid_steps
+            r = rollout(y, u[batch], horizon, params, steps=steps,
+                        jac_every=min(_JAC_EVERY, steps), full=True)
+            lo[batch], hi[batch] = loss_bounds(r.end, r.err, goal, w, safety[k])
+            if k == 0:
+                diverged = int(np.sum(~r.ok))
+            later = [t for t, s in cheap if t > k]
+            tier[batch] = later[0] if later else 2
+        else:
+            r = rollout(y, u[batch], horizon, params, tol=tol, fractions=(execute,), full=True)
+            la, _ = loss_bounds(r.end, np.zeros_like(r.end), goal, w, 0.0)
+            la[~r.ok] = np.inf
+            lo[batch] = la
+            hi[batch] = la
+            acc_end[batch] = r.end
+            acc_at[batch] = r.at[execute]
+            tier[batch] = 3
+            best = min(best, float(la.min()))
+        counts[k] += batch.size
+    done = np.flatnonzero(tier == 3)
+    if done.size == 0 or not np.isfinite(best):
+        return None
+    la = lo[done]
+    j = int(done[np.argmin(la)])
+    return Selection(index=j, end=acc_end[j], at=acc_at[j], loss=float(lo[j]),
+                     tiers=tuple(counts), diverged=diverged)
