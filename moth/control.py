@@ -40,7 +40,7 @@ from moth import goal as goal_mod
 from moth import metrics
 from moth.flight import Flight
 from moth.integrate import ACCURATE_TOL
-from moth.selection import MID_STEPS, SAFETY, SCREEN_STEPS, select
+from moth.selection import MID_STEPS, SAFETY, SCREEN_STEPS, select, weighted_loss
 from moth.model import Params
 
 __all__ = ["WEIGHTS", "ControlBox", "Flight", "FlightError", "draw_controls", "fly", "loss"]
@@ -97,13 +97,7 @@ def _weight_vector(weights=None) -> np.ndarray:
 
 def loss(end, goal, weights=None) -> np.ndarray:
     """Loss of eq. 3: Σ w_k (s_k − goal_k)² over x, y, θ, ẋ, ẏ, θ̇; inf where not finite."""
-    w = WEIGHTS if weights is None else weights
-    end = np.asarray(end)
-    total = np.zeros(end.shape[:-1])
-    for name, wk in w.items():
-        k = _W_INDEX[name]
-        total = total + wk * (end[..., k] - goal[..., k]) ** 2
-    return np.where(np.isfinite(total), total, np.inf)
+    return weighted_loss(end, np.asarray(goal, dtype=np.float64), _weight_vector(weights))
 
 
 class FlightError(RuntimeError):

@@ -49,7 +49,7 @@ import numpy as np
 from moth.integrate import ACCURATE_TOL, rollout
 from moth.model import Params
 
-__all__ = ["MID_STEPS", "SAFETY", "SCREEN_STEPS", "Selection", "loss_bounds", "select"]
+__all__ = ["MID_STEPS", "SAFETY", "SCREEN_STEPS", "Selection", "loss_bounds", "select", "weighted_loss"]
 
 #: Safety factors on the embedded error estimate of tiers 0 and 1 (see the module docstring).
 SAFETY = (50.0, 20.0)
@@ -96,6 +96,18 @@ def _weight_vector(weights, index):
     for name, value in weights.items():
         w[index[name]] = value
     return w
+
+
+def weighted_loss(end, goal, w) -> np.ndarray:
+    """Σ_k w_k (s_k − g_k)² over the components with w_k > 0 (eq. 3); inf where not finite.
+
+    ``end`` and ``goal`` (..., 8), broadcast (NaN allowed where w_k = 0); w (8,).
+    """
+    end, goal = np.asarray(end), np.asarray(goal)
+    total = np.zeros(np.broadcast_shapes(end.shape, goal.shape)[:-1])
+    for k in np.flatnonzero(w > 0):  # a fixed order: the same bits for any batch size
+        total = total + w[k] * (end[..., k] - goal[..., k]) ** 2
+    return np.where(np.isfinite(total), total, np.inf)
 
 
 def loss_bounds(end, err, goal, w, safety):
@@ -179,7 +191,7 @@ def select(y, u, goal, params: Params, horizon: float, execute: float, w, *,
             tier[batch] = later[0] if later else 2
         else:
             r = rollout(y, u[batch], horizon, params, tol=tol, fractions=(execute,), full=True)
-            la, _ = loss_bounds(r.end, np.zeros_like(r.end), goal, w, 0.0)
+            la = weighted_loss(r.end, goal, w)
             la[~r.ok] = np.inf
             lo[batch] = la
             hi[batch] = la

@@ -62,7 +62,7 @@ def test_underactuated_never_uses_wing_torque():
 def test_winner_is_the_best_of_all_samples_without_screening():
     """With screen_steps=None every sample is integrated accurately: the winner has the least loss."""
     p = params("fa")
-    f = fly(p, duration=0.005, samples=40, seed=6, screen_steps=None)
+    f = fly(p, duration=0.005, samples=40, seed=6, screen_steps=None, mid_steps=None)
     rng = np.random.default_rng(np.random.SeedSequence(6, spawn_key=(0,)))
     u = control.draw_controls(rng, 40, ControlBox(), True)
     from moth.integrate import rollout
@@ -71,27 +71,23 @@ def test_winner_is_the_best_of_all_samples_without_screening():
     np.testing.assert_array_equal(f.controls[0], u[np.argmin(losses)])
 
 
-def test_non_finite_samples_are_never_chosen(monkeypatch):
-    """Samples made to diverge in the screening are never the winner, even if they looked best."""
-    real = control.rollout
-    poisoned = []
+def test_screening_divergence_is_recorded_per_replan(monkeypatch):
+    """Samples non-finite at the screening tier are counted in Flight.diverged."""
+    import moth.selection as S
 
-    def fake(y0, u, duration, params, steps=None, **kw):
-        out = real(y0, u, duration, params, steps=steps, **kw)
-        if kw.get("full"):
-            return out
-        g = goal_state(0.02)
-        order = np.argsort(loss(out, g))
-        bad = order[:5]  # the five best screened samples "diverge"
-        poisoned.append(u[bad].copy())
-        out = out.copy()
-        out[bad] = np.nan
-        return out
+    real = S.rollout
 
-    monkeypatch.setattr(control, "rollout", fake)
+    def fake(y0, u, duration, params, **kw):
+        r = real(y0, u, duration, params, **kw)
+        if kw.get("steps") == S.SCREEN_STEPS and len(u) == 50:
+            r.end[:5] = np.nan
+            r.err[:5] = np.inf
+            r.ok[:5] = False
+        return r
+
+    monkeypatch.setattr(S, "rollout", fake)
     f = fly(params("fa"), duration=0.005, samples=50, seed=0)
     assert f.diverged[0] == 5
-    assert not any(np.array_equal(f.controls[0], row) for row in poisoned[0])
 
 
 def test_all_samples_diverging_raises_with_the_flight_so_far():
@@ -112,6 +108,11 @@ def test_all_samples_diverging_raises_with_the_flight_so_far():
     ({"box": ControlBox(tau_abdo=(5.0, -5.0))}, r"box\.tau_abdo: empty range"),
     ({"weights": {"z": 1.0}}, "weights"),
     ({"duration": -1.0}, "duration"),
+    ({"screen_steps": 0}, "screen_steps"),
+    ({"mid_steps": 2.5}, "mid_steps"),
+    ({"tol": 0.0}, "tol"),
+    ({"safety": (0.5, 20)}, "safety"),
+    ({"safety": 20}, "safety"),
 ])
 def test_bad_options_name_the_option(kw, match):
     args = dict(SMALL)

@@ -1,0 +1,108 @@
+"""The certified selection picks the winner that accurate integration of every sample picks.
+
+States come from real flights of every group under both control boxes. At each,
+all 2500 samples are integrated at the accurate setting (the brute-force
+reference of the paper's method) and compared with :func:`moth.selection.select`.
+"""
+
+import numpy as np
+import pytest
+
+from moth.control import ControlBox, _weight_vector, draw_controls, fly, loss
+from moth.goal import goal_state
+from moth.integrate import rollout
+from moth.model import params
+from moth.selection import SAFETY, loss_bounds, select
+
+BOXES = {"paper-text": ControlBox(), "authors-code": ControlBox(tau_abdo=(-1e6, 1e6))}
+GROUPS = [(t, a) for t in ("fa", "fs", "ua", "us") for a in ("regular", "reduced")]
+W = _weight_vector()
+
+
+def _states(group, abdomen, box, n=2):
+    """n states along a short real flight (the last ones, after the controller has acted)."""
+    f = fly(params(group, abdomen), duration=0.03, samples=300, seed=5, box=box)
+    idx = np.linspace(2, len(f.loss), n).astype(int)
+    return [(f.states[k], f.times[k]) for k in idx]
+
+
+@pytest.mark.parametrize("box", list(BOXES), ids=list(BOXES))
+@pytest.mark.parametrize("group, abdomen", GROUPS, ids=[f"{t}-{a}" for t, a in GROUPS])
+def test_same_winner_as_integrating_every_sample_accurately(group, abdomen, box):
+    p = params(group, abdomen)
+    for j, (y, t) in enumerate(_states(group, abdomen, BOXES[box])):
+        u = draw_controls(np.random.default_rng([17, j]), 2500, BOXES[box], p.wing_torque)
+        g = goal_state(np.array([t + 0.02]))[0]
+        exact = rollout(y, u, 0.02, p, fractions=(0.25,), full=True)
+        la = loss(exact.end, g)
+        la[~exact.ok] = np.inf
+        sel = select(y, u, g, p, 0.02, 0.25, W)
+        assert sel.index == int(np.argmin(la)), (sel.index, int(np.argmin(la)), sel.tiers)
+        assert sel.loss == la[sel.index]
+        np.testing.assert_array_equal(sel.at, exact.at[0.25][sel.index])
+        assert sel.tiers[0] == 2500 and sel.refined < 2500
+        # The bounds of the cheap tiers contain the accurate loss of every sample.
+        for steps, safety in ((10, SAFETY[0]), (40, SAFETY[1])):
+            r = rollout(y, u, 0.02, p, steps=steps, jac_every=10, full=True)
+            lo, hi = loss_bounds(r.end, r.err, g, W, safety)
+            fin = np.isfinite(la)
+            assert np.all(lo[fin] <= la[fin] * (1 + 1e-12)) and np.all(la[fin] <= hi[fin] * (1 + 1e-12))
+
+
+def test_brute_force_mode_integrates_every_sample():
+    p = params("fa")
+    y = np.array([0.0, 0.0, np.pi / 2, 3 * np.pi / 2, 0, 0, 0, 0])
+    u = draw_controls(np.random.default_rng(1), 50, ControlBox(), True)
+    g = goal_state(np.array([0.02]))[0]
+    sel = select(y, u, g, p, 0.02, 0.25, W, screen_steps=None, mid_steps=None)
+    assert sel.tiers == (0, 0, 50)
+    assert sel.index == int(np.argmin(loss(rollout(y, u, 0.02, p), g)))
+
+
+def test_samples_that_diverge_cheaply_are_still_considered(monkeypatch):
+    """A sample that is non-finite at a cheap tier gets [0, inf) and goes on to the accurate tier."""
+    import moth.selection as S
+
+    p = params("fa")
+    y = np.array([0.0, 0.0, np.pi / 2, 3 * np.pi / 2, 0, 0, 0, 0])
+    u = draw_controls(np.random.default_rng(2), 200, ControlBox(), True)
+    g = goal_state(np.array([0.02]))[0]
+    truth = int(np.argmin(loss(rollout(y, u, 0.02, p), g)))
+    real = S.rollout
+
+    def cheap_poisoned(y0, uu, *a, **kw):
+        r = real(y0, uu, *a, **kw)
+        if kw.get("steps") is not None:  # cheap tiers only: the true winner "diverges"
+            hit = np.flatnonzero((uu == u[truth]).all(axis=1))
+            r.end[hit] = np.nan
+            r.err[hit] = np.inf
+            r.ok[hit] = False
+        return r
+
+    monkeypatch.setattr(S, "rollout", cheap_poisoned)
+    sel = S.select(y, u, g, p, 0.02, 0.25, W)
+    assert sel.index == truth and sel.diverged == 1
+
+
+def test_samples_that_diverge_accurately_are_never_chosen(monkeypatch):
+    import moth.selection as S
+
+    p = params("fa")
+    y = np.array([0.0, 0.0, np.pi / 2, 3 * np.pi / 2, 0, 0, 0, 0])
+    u = draw_controls(np.random.default_rng(3), 200, ControlBox(), True)
+    g = goal_state(np.array([0.02]))[0]
+    order = np.argsort(loss(rollout(y, u, 0.02, p), g))
+    real = S.rollout
+
+    def accurate_poisoned(y0, uu, *a, **kw):
+        r = real(y0, uu, *a, **kw)
+        if kw.get("tol") is not None:  # the three best diverge at the accurate setting
+            for i in order[:3]:
+                hit = np.flatnonzero((uu == u[i]).all(axis=1))
+                r.end[hit] = np.nan
+                r.ok[hit] = False
+        return r
+
+    monkeypatch.setattr(S, "rollout", accurate_poisoned)
+    sel = S.select(y, u, g, p, 0.02, 0.25, W)
+    assert sel.index == order[3]
