@@ -9,17 +9,21 @@ Every re-plan (every ``execute × horizon`` = 5 ms by default) the controller
    horizon's end (weights of Table A3; φ is not penalised);
 4. keeps the best and moves to its state at ``execute`` (25 %) of the horizon.
 
-Screening and the recorded flight
+Selection and the recorded flight
 ---------------------------------
-Step 2 runs at a cheap *screening* setting (:data:`moth.integrate.SCREEN_STEPS`
-steps per horizon, one Jacobian per rollout). The ``refine`` best screened samples are then re-integrated
-at the accurate setting (:data:`moth.integrate.DEFAULT_STEPS`, scaled error
-≤ 1e-5 against Radau), re-scored, and the best of those is the winner. What the
-flight records (the next initial state, the predicted end state, the loss and
-the metrics) always comes from the accurate re-integration. With
-``screen_steps=None`` every sample is integrated at the accurate setting.
+Step 2–4 are done by :func:`moth.selection.select`: it returns the sample that
+integrating *every* sample at the accurate setting
+(:data:`moth.integrate.ACCURATE_TOL`, scaled error ≤ 1e-5 against Radau) would
+choose, while integrating accurately only the few samples whose screened loss
+bounds could still beat the best one (a certified branch and bound over three
+tiers; docs/decisions.md §D13). What the flight records (the next initial
+state, the predicted end state, the loss and the metrics) always comes from
+the accurate integration; ``Flight.refined`` counts the samples integrated
+accurately per re-plan. With ``screen_steps=None, mid_steps=None`` every
+sample is integrated at the accurate setting (the brute-force reference).
 
-Samples whose state becomes non-finite are marked diverged and never selected.
+Samples whose state becomes non-finite at the accurate setting are never
+selected (non-finite at a cheap tier, they are passed on to the accurate one).
 If every sample of a re-plan diverges, :class:`FlightError` is raised; it
 carries the flight up to that re-plan.
 

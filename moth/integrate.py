@@ -6,7 +6,7 @@ Jacobian. Two settings:
 
 - **fixed steps** (``steps=``), optionally with the Jacobian frozen for
   ``jac_every`` steps (a W-method keeps its order with any Jacobian): the
-  controller's screening of all samples;
+  cheap tiers of the controller's selection (:mod:`moth.selection`);
 - **error-controlled steps** (``tol=``), each sample with its own step size:
   the *accurate setting* (:data:`ACCURATE_TOL`, scaled error ≤ 1e-5 against
   Radau at rtol 1e-11, checked in the tests and the benchmark for both abdomen
@@ -41,8 +41,7 @@ from moth.model import Params
 
 __all__ = [
     "ACCURATE_TOL",
-    "SCREEN_JAC_EVERY",
-    "SCREEN_STEPS",
+    "MAX_STEPS",
     "Rollout",
     "body_controls",
     "constants",
@@ -52,10 +51,6 @@ __all__ = [
 
 #: Local error tolerance (scaled by 1 cm, 1 rad, 100 cm/s, 100 rad/s) of the accurate setting.
 ACCURATE_TOL = 1e-7
-#: Steps per 20 ms horizon for the screening setting of the controller (h = 2 ms).
-SCREEN_STEPS = 10
-#: Steps between Jacobian updates in the screening setting (one per rollout at 10 steps).
-SCREEN_JAC_EVERY = 10
 #: Most steps a sample may take at the accurate setting before it counts as failed.
 MAX_STEPS = 200_000
 

@@ -31,13 +31,14 @@ promoted, so a sample that only the accurate setting can integrate is never
 lost.
 
 The bounds hold when δ bounds the true error. The embedded estimate is an
-*estimate*: at 10 steps per 20 ms it can fall below the true error by up to
-6× on the hardest samples (reduced abdomen, authors-code torques; measured
-against Radau in ``tests/test_selection.py`` and ``scripts/bench.py``), so
-:data:`SAFETY` = 20 keeps a margin of more than 3×. ``tests/test_selection.py``
-checks the outcome, not just the bound: at states from real flights of several
-groups under both control presets, integrating every sample accurately picks
-the same winner.
+*estimate*: in single state components it falls below the true error by up
+to 26× at 10 steps per 20 ms and 7× at 40 steps (worst of 2500 samples,
+reduced abdomen, authors-code torques), so :data:`SAFETY` is (50, 20), a
+margin of about 2× and 3×. ``tests/test_selection.py`` checks the bound itself
+(every sample's accurate loss lies in its interval) and the outcome:
+at states from real flights of all eight groups under both control boxes,
+integrating all 2500 samples accurately picks the same winner
+(docs/decisions.md §D13).
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ def test_fly_read_back_plot(tmp_path, capsys):
     assert rc == 0
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert summary["group"] == "fs-reduced" and summary["replans"] == 4
-    assert (summary["refined_min"], summary["refined_max"]) == (8, 8)  # --refine default
+    assert 1 <= summary["refined_min"] <= summary["refined_max"] <= 40  # certified: a few of 40
     f = load_flight(out)
     assert f.params.group == "fs-reduced" and f.seed == 5
     assert summary["tracking_error_mean"] == pytest.approx(float(np.mean(f.tracking_error)))

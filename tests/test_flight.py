@@ -119,7 +119,8 @@ def test_cf_xarray_reads_the_units(flight, tmp_path):
 def test_summary_reports_refined_samples(flight):
     s = flight.summary()
     assert flight.refined.dtype == np.int64 and flight.refined.shape == flight.loss.shape
-    assert (s["refined_min"], s["refined_median"], s["refined_max"]) == (8, 8.0, 8)
+    assert s["refined_min"] == flight.refined.min() and s["refined_max"] == flight.refined.max()
+    assert 1 <= s["refined_min"] <= s["refined_max"] <= flight.settings["samples"]
     f = dataclasses.replace(flight, refined=np.array([3, 8, 5, 1]))
     s = f.summary()
     assert (s["refined_min"], s["refined_median"], s["refined_max"]) == (1, 4.0, 8)
@@ -157,12 +158,20 @@ def _write_format1(f: Flight, path):
         attrs={"title": "moth flight", "moth_version": "0.1.0", "group": f.params.group,
                "seed": int(f.seed), "complete": int(f.complete), "wall_time_s": f.wall_time,
                "params_json": json.dumps(f.params.as_dict(), sort_keys=True),
-               "settings_json": json.dumps(f.settings, sort_keys=True)})
+               "settings_json": json.dumps(_old_settings(f.settings), sort_keys=True)})
     ds.to_netcdf(path, engine="h5netcdf")
     return path
 
 
+def _old_settings(settings):
+    """Settings as the controller of that time recorded them: `refine` and `steps`, no tiers."""
+    old = {k: v for k, v in settings.items() if k not in ("mid_steps", "tol", "safety")}
+    return {**old, "refine": 8, "steps": 1000}
+
+
 def test_format1_files_still_load_with_their_overrides(flight, tmp_path):
     back = load_flight(_write_format1(flight, tmp_path / "old.nc"))
-    _assert_same(flight, back)  # refined: the old controller refined `refine` per re-plan
+    # refined: the old controller refined `refine` (8) samples per re-plan
+    _assert_same(dataclasses.replace(flight, refined=np.full_like(flight.refined, 8),
+                                     settings=_old_settings(flight.settings)), back)
     assert back.params.m2 == 0.5

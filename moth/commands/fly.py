@@ -29,9 +29,11 @@ def add_arguments(p):
                    help="fraction of the horizon executed per re-plan (default 0.25)")
     p.add_argument("--seed", type=int, default=0, help="seed of the whole flight (default 0)")
     p.add_argument("--screen-steps", type=int, default=None,
-                   help="screening steps per horizon (default moth.integrate.SCREEN_STEPS; 0: none; §D13)")
-    p.add_argument("--refine", type=int, default=8,
-                   help="best screened samples re-integrated accurately (default 8)")
+                   help="steps per horizon of the selection's screening tier (default "
+                        "moth.selection.SCREEN_STEPS; 0: integrate every sample accurately; §D13)")
+    p.add_argument("--mid-steps", type=int, default=None,
+                   help="steps per horizon of the selection's middle tier (default "
+                        "moth.selection.MID_STEPS; 0: no middle tier)")
     p.add_argument("--params", type=pathlib.Path, default=None, help="TOML file of parameter overrides")
     p.add_argument("--threads", type=int, default=None, help="numba threads (default all cores)")
     p.add_argument("--out", type=pathlib.Path, default=None, help="result file (.nc)")
@@ -54,11 +56,16 @@ def run(args) -> int:
         if args.threads < 1:
             raise ValueError(f"--threads: expected ≥ 1, got {args.threads}")
         integrate.set_threads(args.threads)
-    screen = integrate.SCREEN_STEPS if args.screen_steps is None else (args.screen_steps or None)
+    from moth import selection
+
+    screen = selection.SCREEN_STEPS if args.screen_steps is None else (args.screen_steps or None)
+    mid = selection.MID_STEPS if args.mid_steps is None else (args.mid_steps or None)
+    if screen is None:
+        mid = None
     status = 0
     try:
         flight = fly(p, duration=args.duration, samples=args.samples, horizon=args.horizon,
-                     execute=args.execute, seed=args.seed, screen_steps=screen, refine=args.refine,
+                     execute=args.execute, seed=args.seed, screen_steps=screen, mid_steps=mid,
                      progress=not args.no_progress and sys.stderr.isatty())
     except FlightError as exc:
         print(f"moth fly: {exc}; saving the flight so far", file=sys.stderr)

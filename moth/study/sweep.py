@@ -68,8 +68,8 @@ __all__ = [
 #: The paper's scale (Fig. 3 caption, Methods).
 PAPER_SCALE = {"runs": 40, "duration": 10.0, "samples": 2500}
 #: Options that must not change between a study and its resumption (they change the flights).
-STUDY_KEYS = ("seed", "duration", "samples", "screen_steps", "horizon", "execute", "refine",
-              "steps", "generated_hash")
+STUDY_KEYS = ("seed", "duration", "samples", "screen_steps", "horizon", "execute", "mid_steps",
+              "tol", "generated_hash")
 _FORMAT = "moth-sweep/1"
 
 
@@ -330,7 +330,7 @@ class _Lazy:
 def run_sweep(out, runs: int = 40, duration: float = 10.0, samples: int = 2500, groups=None,
               workers: int | None = None, dask: str | None = None, seed: int = 0,
               screen_steps: int | None = None, horizon: float = 0.02, execute: float = 0.25,
-              refine: int = 8, steps: int | None = None, progress: bool = True,
+              mid_steps: int | None = None, tol: float | None = None, progress: bool = True,
               command: str | None = None, log=None) -> SweepResult:
     """Fly (or resume) the study into ``out``.
 
@@ -352,9 +352,12 @@ def run_sweep(out, runs: int = 40, duration: float = 10.0, samples: int = 2500, 
         None: local process pool; "local": a dask LocalCluster; else a scheduler address.
     seed : int
         Study seed, ≥ 0; flight seeds come from it (:func:`flight_seed`).
-    screen_steps : int, optional
-        Screening steps per horizon; default :data:`moth.integrate.SCREEN_STEPS`.
-    horizon, execute, refine, steps
+    screen_steps, mid_steps : int, optional
+        Steps per horizon of the selection's tiers; default
+        :data:`moth.selection.SCREEN_STEPS` and :data:`moth.selection.MID_STEPS`.
+    tol : float, optional
+        Tolerance of the accurate setting; default :data:`moth.integrate.ACCURATE_TOL`.
+    horizon, execute
         Passed to :func:`moth.control.fly`.
     progress : bool
         Show a tqdm bar (flights done / total, with ETA) on stderr.
@@ -374,7 +377,8 @@ def run_sweep(out, runs: int = 40, duration: float = 10.0, samples: int = 2500, 
         in ``out`` with other settings, another sweep running in ``out``.
     """
     from moth.generated import SOURCE_HASH
-    from moth.integrate import SCREEN_STEPS
+    from moth.integrate import ACCURATE_TOL
+    from moth.selection import MID_STEPS, SCREEN_STEPS
 
     t0 = time.perf_counter()
     log = log or (lambda msg: print(msg, file=sys.stderr))
@@ -386,6 +390,8 @@ def run_sweep(out, runs: int = 40, duration: float = 10.0, samples: int = 2500, 
     if dask is not None and not (dask == "local" or "://" in str(dask)):
         raise ValueError(f"dask: expected 'local' or a scheduler address like tcp://host:8786, "
                          f"got {dask!r}")
+    mid_steps = MID_STEPS if mid_steps is None else _positive_int("mid_steps", mid_steps)
+    tol = ACCURATE_TOL if tol is None else float(tol)
     out = _prepare_out(out)
     lock = open(out / ".sweep.lock", "w")  # noqa: SIM115 - held for the whole sweep
     try:
@@ -395,17 +401,17 @@ def run_sweep(out, runs: int = 40, duration: float = 10.0, samples: int = 2500, 
         raise ValueError(f"output folder {out}: another sweep is running there") from None
     try:
         return _sweep(out, groups, runs, duration, samples, workers, dask, seed, screen_steps,
-                      horizon, execute, refine, steps, progress, command, log, t0, SOURCE_HASH)
+                      horizon, execute, mid_steps, tol, progress, command, log, t0, SOURCE_HASH)
     finally:
         fcntl.flock(lock, fcntl.LOCK_UN)
         lock.close()
 
 
 def _sweep(out, groups, runs, duration, samples, workers, dask, seed, screen_steps, horizon,
-           execute, refine, steps, progress, command, log, t0, source_hash):
+           execute, mid_steps, tol, progress, command, log, t0, source_hash):
     fly_kwargs = {"duration": duration, "samples": samples, "horizon": float(horizon),
-                  "execute": float(execute), "screen_steps": screen_steps, "refine": int(refine),
-                  "steps": steps}
+                  "execute": float(execute), "screen_steps": screen_steps, "mid_steps": mid_steps,
+                  "tol": tol}
     study = {"seed": seed, **{k: fly_kwargs[k] for k in STUDY_KEYS if k in fly_kwargs},
              "generated_hash": source_hash}
     old = _check_resume(out, study)
