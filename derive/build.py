@@ -149,10 +149,14 @@ def _lanes(exprs):
     ]
 
 
+#: Samples per block of the lane kernels (the literal row stride of their flat arrays).
+LANES = 64
+
+
 def _lane_module(functions) -> str:
     bodies, ops = [], {}
     for fn in functions:
-        src, n = emit.emit_lanes(fn, loop_args=("state", "trig", "ub"))
+        src, n = emit.emit_lanes(fn, loop_args=("state", "trig", "ub"), lanes=LANES)
         bodies.append(src)
         ops[fn.name + "_lanes"] = n
     names = [fn.name + "_lanes" for fn in functions]
@@ -160,7 +164,9 @@ def _lane_module(functions) -> str:
            "Jacobian, compiled by moth.integrate.")
     return (_header("Lane kernels of the two-body moth: many samples per call, for SIMD.", ops)
             + f'"""{doc}"""\n\nimport math\n\n'
-            + "__all__ = [" + ", ".join(repr(n) for n in names) + "]\n\n\n"
+            + "__all__ = [" + ", ".join(repr(n) for n in names + ["LANES"]) + "]\n\n"
+            + "#: Samples per block: the row stride of every flat lane array.\n"
+            + f"LANES = {LANES}\n\n\n"
             + "\n\n".join(bodies))
 
 

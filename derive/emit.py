@@ -183,15 +183,17 @@ def emit_function(fn: Function, kernel: bool) -> tuple[str, int]:
     return "\n".join(lines) + "\n", ops
 
 
-def emit_lanes(fn: Function, loop_args: tuple[str, ...]) -> tuple[str, int]:
+def emit_lanes(fn: Function, loop_args: tuple[str, ...], lanes: int) -> tuple[str, int]:
     """Return the source of ``fn`` as a *lane* kernel and its op count after CSE.
 
-    A lane kernel evaluates ``n`` samples stored structure-of-arrays: every
-    argument named in ``loop_args`` has shape ``(k, L)`` (one column per sample,
-    contiguous along the samples) and every output ``(…, L)``. Arguments not in
-    ``loop_args`` (the constant vector) are unpacked once, outside the loop. The
-    loop body is branch-free straight-line arithmetic, which a compiler
-    vectorises across samples (numba with ``error_model="numpy"``).
+    A lane kernel evaluates ``n ≤ lanes`` samples stored structure-of-arrays in
+    flat arrays: entry k of sample ``lane`` of an argument named in
+    ``loop_args`` is ``arg[k * lanes + lane]``, and entry (i, j) of a matrix
+    output is ``out[(i * ncols + j) * lanes + lane]``. The row stride is a
+    literal, so a compiler can prove that rows never overlap and vectorise the
+    loop across samples without run-time alias checks (numba with
+    ``error_model="numpy"``). Arguments not in ``loop_args`` (the constant
+    vector) are unpacked once, outside the loop; the body is branch-free.
     """
     printer = KernelPrinter({"fully_qualified_modules": True})
     repl, reduced = _cse(fn)
@@ -206,15 +208,16 @@ def emit_lanes(fn: Function, loop_args: tuple[str, ...]) -> tuple[str, int]:
     sig = ", ".join([a.name for a in fn.args] + outnames + ["n"])
     lines = [f"def {name}({sig}):"]
     doc = [f'    """{fn.summary}', "",
-           "    Lanes: samples along the last axis; columns 0 … n − 1 are evaluated.", "",
+           f"    Lanes: flat arrays, entry k of sample ``lane`` at ``[k * {lanes} + lane]``;",
+           "    samples 0 … n − 1 are evaluated.", "",
            "    Parameters", "    ----------"]
     for a in fn.args:
-        shape = f"({len(a.symbols)}, L)" if a.name in loop_args else f"({len(a.symbols)},)"
+        shape = f"({len(a.symbols)} * {lanes},)" if a.name in loop_args else f"({len(a.symbols)},)"
         doc += [f"    {a.name} : array, shape {shape}", f"        {a.doc}"]
     for o in fn.outputs:
-        shape = ", ".join(map(str, o.shape))
-        doc += [f"    out_{o.name} : array, shape ({shape}, L), written", f"        {o.doc}"]
-    doc += ["    n : int", "        Number of samples (lanes) to evaluate, ≤ L.", "",
+        rows = " * ".join(map(str, o.shape))
+        doc += [f"    out_{o.name} : array, shape ({rows} * {lanes},), written", f"        {o.doc}"]
+    doc += ["    n : int", f"        Number of samples (lanes) to evaluate, ≤ {lanes}.", "",
             f"    Op count after CSE: {ops}.", '    """']
     lines += doc
     lines.append("    # Input arrays (constant over the lanes)")
@@ -229,7 +232,7 @@ def emit_lanes(fn: Function, loop_args: tuple[str, ...]) -> tuple[str, int]:
         if a.name in loop_args:
             for k, s in enumerate(a.symbols):
                 if s in used:
-                    lines.append(f"        {printer.doprint(s)} = {a.name}[{k}, lane]")
+                    lines.append(f"        {printer.doprint(s)} = {a.name}[{k * lanes} + lane]")
     lines.append("")
     lines.append("        # Intermediate terms")
     for s, v in repl:
@@ -241,6 +244,5 @@ def emit_lanes(fn: Function, loop_args: tuple[str, ...]) -> tuple[str, int]:
         for idx in range(len(o.value)):
             e = reduced[k]
             k += 1
-            pos = f"{idx}" if o.vector else f"{idx // o.shape[1]}, {idx % o.shape[1]}"
-            lines.append(f"        out_{o.name}[{pos}, lane] = {printer.doprint(e)}")
+            lines.append(f"        out_{o.name}[{idx * lanes} + lane] = {printer.doprint(e)}")
     return "\n".join(lines) + "\n", ops

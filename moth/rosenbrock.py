@@ -1,8 +1,11 @@
 """Lane-blocked ROS34PW2 (and RK4) rollouts: the compiled core of :mod:`moth.integrate`.
 
 Samples are processed in blocks of :data:`LANES`, stored structure-of-arrays
-(``y[k, lane]``), so every loop over a block's lanes is straight-line
-arithmetic that LLVM vectorises (AVX2/AVX-512). The dynamics come only from
+in flat arrays (entry k of a lane at ``y[k * LANES + lane]``, LANES a
+compile-time constant), so every loop over a block's lanes is straight-line
+arithmetic that LLVM vectorises (AVX2/AVX-512): with a literal row stride it
+can prove that rows never overlap, and each loop writes arrays it does not
+read. The dynamics come only from
 the generated lane kernels (``moth.generated.lanes``); sin and cos come from
 :func:`moth.sincos.trig_lanes`. Blocks run in parallel (numba ``prange``).
 
@@ -18,9 +21,10 @@ embedded order-2 solution (weights b̂). In the transformed form of Hairer &
 Wanner (IV.7.25) stage s solves (I − hγ J) U_s = hγ (g(y + Σ a_sj U_j) +
 Σ (c_sj / h) U_j) and y₁ = y + Σ m_j U_j, ŷ₁ = y + Σ m̂_j U_j. With
 ∂g/∂y = [[0, I], [J_q, J_v]] only S = I − hγ J_v − (hγ)² J_q (4 × 4) is
-factorised, here by LU without pivoting (S = I + O(hγ) with a dominant
-diagonal from the joint damper; a lane whose pivot falls below
-:data:`PIVOT_FLOOR` of its row is flagged, see :func:`_factor`).
+factorised, here by LU without pivoting, in registers (S = I + O(hγ) with a
+dominant diagonal from the joint damper; a lane whose pivot falls below
+:data:`PIVOT_FLOOR` of its row gets NaN and so counts as diverged, see
+:func:`_factor`).
 
 Error estimate
 --------------
@@ -40,18 +44,25 @@ import math
 import numpy as np
 from numba import prange
 
-from moth.generated.lanes import acc_jacobian_lanes, acc_lanes
+from moth.generated.lanes import LANES, acc_jacobian_lanes, acc_lanes
 from moth.jit import compiled
 from moth.sincos import trig_lanes
 
-__all__ = ["LANES", "PIVOT_FLOOR", "ROS34PW2", "SCALE", "adaptive_batch", "fixed_batch", "rk4_batch"]
+__all__ = [
+    "LANES",
+    "PIVOT_FLOOR",
+    "ROS34PW2",
+    "SCALE",
+    "adaptive_batch",
+    "fixed_batch",
+    "rk4_batch",
+]
 
-#: Samples per block (one column of the structure-of-arrays work arrays each).
-LANES = 64
 #: A pivot smaller than this fraction of its row's largest entry marks the lane as failed.
 PIVOT_FLOOR = 1e-10
 #: Per-component scale of states: 1 cm, 1 rad, 100 cm/s, 100 rad/s (error norms).
 SCALE = np.array([1.0, 1.0, 1.0, 1.0, 100.0, 100.0, 100.0, 100.0])
+_SCALE = (1.0, 1.0, 1.0, 1.0, 100.0, 100.0, 100.0, 100.0)
 
 _acc = compiled(acc_lanes)
 _acc_jac = compiled(acc_jacobian_lanes)
@@ -64,158 +75,412 @@ def _ros34pw2():
     b̂. a = α Γ⁻¹, C = diag(1/γ) − Γ⁻¹, m = bᵀ Γ⁻¹, m̂ = b̂ᵀ Γ⁻¹.
     """
     gam = 4.3586652150845900e-1
-    alpha = np.array([
-        [0.0, 0.0, 0.0, 0.0],
-        [8.7173304301691801e-1, 0.0, 0.0, 0.0],
-        [8.4457060015369423e-1, -1.1299064236484185e-1, 0.0, 0.0],
-        [0.0, 0.0, 1.0, 0.0],
-    ])
-    gamma_ij = np.array([
-        [0.0, 0.0, 0.0, 0.0],
-        [-8.7173304301691801e-1, 0.0, 0.0, 0.0],
-        [-9.0338057013044082e-1, 5.4180672388095326e-2, 0.0, 0.0],
-        [2.4212380706095346e-1, -1.2232505839045147, 5.4526025533510214e-1, 0.0],
-    ])
-    b = np.array([2.4212380706095346e-1, -1.2232505839045147, 1.5452602553351020,
-                  4.3586652150845900e-1])
-    bhat = np.array([3.7810903145819369e-1, -9.6042292212423178e-2, 5.0e-1,
-                     2.1793326075422950e-1])
+    alpha = np.array(
+        [
+            [0.0, 0.0, 0.0, 0.0],
+            [8.7173304301691801e-1, 0.0, 0.0, 0.0],
+            [8.4457060015369423e-1, -1.1299064236484185e-1, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 0.0],
+        ]
+    )
+    gamma_ij = np.array(
+        [
+            [0.0, 0.0, 0.0, 0.0],
+            [-8.7173304301691801e-1, 0.0, 0.0, 0.0],
+            [-9.0338057013044082e-1, 5.4180672388095326e-2, 0.0, 0.0],
+            [2.4212380706095346e-1, -1.2232505839045147, 5.4526025533510214e-1, 0.0],
+        ]
+    )
+    b = np.array(
+        [2.4212380706095346e-1, -1.2232505839045147, 1.5452602553351020, 4.3586652150845900e-1]
+    )
+    bhat = np.array([3.7810903145819369e-1, -9.6042292212423178e-2, 5.0e-1, 2.1793326075422950e-1])
     G = gamma_ij + gam * np.eye(4)
     Gi = np.linalg.inv(G)
     a = alpha @ Gi
     C = np.diag(np.full(4, 1.0 / gam)) - Gi
     m = b @ Gi
     e = (b - bhat) @ Gi
-    return (gam, np.ascontiguousarray(a), np.ascontiguousarray(C), np.ascontiguousarray(m),
-            np.ascontiguousarray(e))
+    return (
+        gam,
+        np.ascontiguousarray(a),
+        np.ascontiguousarray(C),
+        np.ascontiguousarray(m),
+        np.ascontiguousarray(e),
+    )
 
 
 #: (γ, a, C, m, m − m̂) of ROS34PW2, transformed form.
 ROS34PW2 = _ros34pw2()
 
+_L = LANES
+
 
 @compiled
-def _factor(jac, hg, S, hJq, dinv, n):
-    """S = I − hγ J_v − (hγ)² J_q, LU in place without pivoting; hJq = hγ J_q.
+def _pivot(piv, r0, r1, r2, r3):
+    """1 / piv, or NaN when |piv| ≤ PIVOT_FLOOR · max |row| (branch-free)."""
+    big = max(max(abs(r0), abs(r1)), max(abs(r2), abs(r3)))
+    return 1.0 / piv if abs(piv) > PIVOT_FLOOR * big else math.nan
 
-    ``hg`` is per lane (L,). dinv[k] = 1 / pivot k. Returns the number of lanes
-    whose smallest pivot ratio |u_kk| / max_j |S_kj| fell below PIVOT_FLOOR; their
-    dinv is set to NaN so they are caught as non-finite.
+
+@compiled
+def _factor(jac, hg, LU, hJq, dinv, n):
+    """S = I − hγ J_v − (hγ)² J_q per lane, LU without pivoting; hJq = hγ J_q.
+
+    jac: ∂acc/∂y, flat (4 · 8); LU: unit-lower L below the diagonal and U on
+    and above it, flat (4 · 4); dinv: 1 / U_kk, NaN where the pivot test fails.
     """
-    for i in range(4):
-        for j in range(4):
-            for lane in range(n):
-                h = hg[lane]
-                q = h * jac[i, j, lane]
-                hJq[i, j, lane] = q
-                S[i, j, lane] = -h * jac[i, 4 + j, lane] - h * q + (1.0 if i == j else 0.0)
-    bad = 0
-    for k in range(4):
-        for lane in range(n):
-            rowmax = max(max(abs(S[k, 0, lane]), abs(S[k, 1, lane])),
-                         max(abs(S[k, 2, lane]), abs(S[k, 3, lane])))
-            piv = S[k, k, lane]
-            ok = abs(piv) > PIVOT_FLOOR * rowmax
-            dinv[k, lane] = 1.0 / piv if ok else math.nan
-            bad += 0 if ok else 1
-        for i in range(k + 1, 4):
-            for lane in range(n):
-                S[i, k, lane] *= dinv[k, lane]
-            for j in range(k + 1, 4):
-                for lane in range(n):
-                    S[i, j, lane] -= S[i, k, lane] * S[k, j, lane]
-    return bad
+    for lane in range(n):
+        h = hg[lane]
+        q00 = h * jac[0 * _L + lane]
+        q01 = h * jac[1 * _L + lane]
+        q02 = h * jac[2 * _L + lane]
+        q03 = h * jac[3 * _L + lane]
+        q10 = h * jac[8 * _L + lane]
+        q11 = h * jac[9 * _L + lane]
+        q12 = h * jac[10 * _L + lane]
+        q13 = h * jac[11 * _L + lane]
+        q20 = h * jac[16 * _L + lane]
+        q21 = h * jac[17 * _L + lane]
+        q22 = h * jac[18 * _L + lane]
+        q23 = h * jac[19 * _L + lane]
+        q30 = h * jac[24 * _L + lane]
+        q31 = h * jac[25 * _L + lane]
+        q32 = h * jac[26 * _L + lane]
+        q33 = h * jac[27 * _L + lane]
+        hJq[0 * _L + lane] = q00
+        hJq[1 * _L + lane] = q01
+        hJq[2 * _L + lane] = q02
+        hJq[3 * _L + lane] = q03
+        hJq[4 * _L + lane] = q10
+        hJq[5 * _L + lane] = q11
+        hJq[6 * _L + lane] = q12
+        hJq[7 * _L + lane] = q13
+        hJq[8 * _L + lane] = q20
+        hJq[9 * _L + lane] = q21
+        hJq[10 * _L + lane] = q22
+        hJq[11 * _L + lane] = q23
+        hJq[12 * _L + lane] = q30
+        hJq[13 * _L + lane] = q31
+        hJq[14 * _L + lane] = q32
+        hJq[15 * _L + lane] = q33
+        a00 = 1.0 - h * jac[4 * _L + lane] - h * q00
+        a01 = -h * jac[5 * _L + lane] - h * q01
+        a02 = -h * jac[6 * _L + lane] - h * q02
+        a03 = -h * jac[7 * _L + lane] - h * q03
+        a10 = -h * jac[12 * _L + lane] - h * q10
+        a11 = 1.0 - h * jac[13 * _L + lane] - h * q11
+        a12 = -h * jac[14 * _L + lane] - h * q12
+        a13 = -h * jac[15 * _L + lane] - h * q13
+        a20 = -h * jac[20 * _L + lane] - h * q20
+        a21 = -h * jac[21 * _L + lane] - h * q21
+        a22 = 1.0 - h * jac[22 * _L + lane] - h * q22
+        a23 = -h * jac[23 * _L + lane] - h * q23
+        a30 = -h * jac[28 * _L + lane] - h * q30
+        a31 = -h * jac[29 * _L + lane] - h * q31
+        a32 = -h * jac[30 * _L + lane] - h * q32
+        a33 = 1.0 - h * jac[31 * _L + lane] - h * q33
+        d0 = _pivot(a00, a00, a01, a02, a03)
+        l10 = a10 * d0
+        l20 = a20 * d0
+        l30 = a30 * d0
+        a11 -= l10 * a01
+        a12 -= l10 * a02
+        a13 -= l10 * a03
+        a21 -= l20 * a01
+        a22 -= l20 * a02
+        a23 -= l20 * a03
+        a31 -= l30 * a01
+        a32 -= l30 * a02
+        a33 -= l30 * a03
+        d1 = _pivot(a11, 0.0, a11, a12, a13)
+        l21 = a21 * d1
+        l31 = a31 * d1
+        a22 -= l21 * a12
+        a23 -= l21 * a13
+        a32 -= l31 * a12
+        a33 -= l31 * a13
+        d2 = _pivot(a22, 0.0, 0.0, a22, a23)
+        l32 = a32 * d2
+        a33 -= l32 * a23
+        d3 = _pivot(a33, 0.0, 0.0, 0.0, a33)
+        LU[1 * _L + lane] = a01
+        LU[2 * _L + lane] = a02
+        LU[3 * _L + lane] = a03
+        LU[4 * _L + lane] = l10
+        LU[6 * _L + lane] = a12
+        LU[7 * _L + lane] = a13
+        LU[8 * _L + lane] = l20
+        LU[9 * _L + lane] = l21
+        LU[11 * _L + lane] = a23
+        LU[12 * _L + lane] = l30
+        LU[13 * _L + lane] = l31
+        LU[14 * _L + lane] = l32
+        dinv[0 * _L + lane] = d0
+        dinv[1 * _L + lane] = d1
+        dinv[2 * _L + lane] = d2
+        dinv[3 * _L + lane] = d3
+
+
+@compiled(inline=True)
+def _block_solve(LU, hJq, dinv, lane, q0, q1, q2, q3, v0, v1, v2, v3):
+    """(I − hγ J) U = (q, v) by blocks for one lane: returns the velocity part x of U.
+
+    S x = v + hγ J_q q, solved with the LU of S; the position part is q + hγ x.
+    """
+    r0 = (
+        v0
+        + hJq[0 * _L + lane] * q0
+        + hJq[1 * _L + lane] * q1
+        + hJq[2 * _L + lane] * q2
+        + hJq[3 * _L + lane] * q3
+    )
+    r1 = (
+        v1
+        + hJq[4 * _L + lane] * q0
+        + hJq[5 * _L + lane] * q1
+        + hJq[6 * _L + lane] * q2
+        + hJq[7 * _L + lane] * q3
+    )
+    r2 = (
+        v2
+        + hJq[8 * _L + lane] * q0
+        + hJq[9 * _L + lane] * q1
+        + hJq[10 * _L + lane] * q2
+        + hJq[11 * _L + lane] * q3
+    )
+    r3 = (
+        v3
+        + hJq[12 * _L + lane] * q0
+        + hJq[13 * _L + lane] * q1
+        + hJq[14 * _L + lane] * q2
+        + hJq[15 * _L + lane] * q3
+    )
+    r1 -= LU[4 * _L + lane] * r0
+    r2 -= LU[8 * _L + lane] * r0 + LU[9 * _L + lane] * r1
+    r3 -= LU[12 * _L + lane] * r0 + LU[13 * _L + lane] * r1 + LU[14 * _L + lane] * r2
+    x3 = r3 * dinv[3 * _L + lane]
+    x2 = (r2 - LU[11 * _L + lane] * x3) * dinv[2 * _L + lane]
+    x1 = (r1 - LU[6 * _L + lane] * x2 - LU[7 * _L + lane] * x3) * dinv[1 * _L + lane]
+    x0 = (r0 - LU[1 * _L + lane] * x1 - LU[2 * _L + lane] * x2 - LU[3 * _L + lane] * x3) * dinv[
+        0 * _L + lane
+    ]
+    return x0, x1, x2, x3
 
 
 @compiled
-def _solve(S, dinv, r, n):
-    """Solve (LU) x = r in place for every lane (after _factor); r (4, L)."""
-    for i in range(1, 4):
-        for j in range(i):
-            for lane in range(n):
-                r[i, lane] -= S[i, j, lane] * r[j, lane]
-    for i in range(3, -1, -1):
-        for j in range(i + 1, 4):
-            for lane in range(n):
-                r[i, lane] -= S[i, j, lane] * r[j, lane]
+def _stage_point(y, P1, P2, P3, a1, a2, a3, ytmp, n):
+    """ytmp = y + a1 P1 + a2 P2 + a3 P3 (8 rows)."""
+    for k in range(8):
         for lane in range(n):
-            r[i, lane] *= dinv[i, lane]
+            i = k * _L + lane
+            ytmp[i] = y[i] + a1 * P1[i] + a2 * P2[i] + a3 * P3[i]
 
 
 @compiled
-def _ros_step(y, ub, c, hg, gam, a, C, m, e, refresh, S, hJq, dinv, jac, U, ytmp, trig, acc,
-              rq, rv, y1, d, n):
-    """One ROS34PW2 step for n lanes with per-lane hγ (hg, (L,)): y1 = y + Σ m_j U_j, d = y1 − ŷ1.
+def _stage_solve(ytmp, acc, P1, P2, P3, c1, c2, c3, hg, hJq, LU, dinv, Us, n):
+    """U_s from (I − hγ J) U_s = hγ g(ytmp) + c1 P1 + c2 P2 + c3 P3 (c_j = γ c_sj)."""
+    for lane in range(n):
+        h = hg[lane]
+        q0 = (
+            h * ytmp[4 * _L + lane]
+            + c1 * P1[0 * _L + lane]
+            + c2 * P2[0 * _L + lane]
+            + c3 * P3[0 * _L + lane]
+        )
+        v0 = (
+            h * acc[0 * _L + lane]
+            + c1 * P1[4 * _L + lane]
+            + c2 * P2[4 * _L + lane]
+            + c3 * P3[4 * _L + lane]
+        )
+        q1 = (
+            h * ytmp[5 * _L + lane]
+            + c1 * P1[1 * _L + lane]
+            + c2 * P2[1 * _L + lane]
+            + c3 * P3[1 * _L + lane]
+        )
+        v1 = (
+            h * acc[1 * _L + lane]
+            + c1 * P1[5 * _L + lane]
+            + c2 * P2[5 * _L + lane]
+            + c3 * P3[5 * _L + lane]
+        )
+        q2 = (
+            h * ytmp[6 * _L + lane]
+            + c1 * P1[2 * _L + lane]
+            + c2 * P2[2 * _L + lane]
+            + c3 * P3[2 * _L + lane]
+        )
+        v2 = (
+            h * acc[2 * _L + lane]
+            + c1 * P1[6 * _L + lane]
+            + c2 * P2[6 * _L + lane]
+            + c3 * P3[6 * _L + lane]
+        )
+        q3 = (
+            h * ytmp[7 * _L + lane]
+            + c1 * P1[3 * _L + lane]
+            + c2 * P2[3 * _L + lane]
+            + c3 * P3[3 * _L + lane]
+        )
+        v3 = (
+            h * acc[3 * _L + lane]
+            + c1 * P1[7 * _L + lane]
+            + c2 * P2[7 * _L + lane]
+            + c3 * P3[7 * _L + lane]
+        )
+        x0, x1, x2, x3 = _block_solve(LU, hJq, dinv, lane, q0, q1, q2, q3, v0, v1, v2, v3)
+        Us[0 * _L + lane] = q0 + h * x0
+        Us[1 * _L + lane] = q1 + h * x1
+        Us[2 * _L + lane] = q2 + h * x2
+        Us[3 * _L + lane] = q3 + h * x3
+        Us[4 * _L + lane] = x0
+        Us[5 * _L + lane] = x1
+        Us[6 * _L + lane] = x2
+        Us[7 * _L + lane] = x3
+
+
+@compiled
+def _combine(y, U0, U1, U2, U3, m, e, hg, hJq, LU, dinv, y1, d, n):
+    """y1 = y + Σ m_j U_j and the filtered estimate d = (I − hγ J)⁻¹ Σ (m_j − m̂_j) U_j.
+
+    Shampine's filter: the plain difference keeps the stiff joint transient that
+    the L-stable y1 damps and the embedded ŷ1 does not, so it would not shrink with h.
+    """
+    m0, m1, m2, m3 = m[0], m[1], m[2], m[3]
+    e0, e1, e2, e3 = e[0], e[1], e[2], e[3]
+    for k in range(8):
+        for lane in range(n):
+            i = k * _L + lane
+            y1[i] = y[i] + m0 * U0[i] + m1 * U1[i] + m2 * U2[i] + m3 * U3[i]
+    for lane in range(n):
+        h = hg[lane]
+        q0 = (
+            e0 * U0[0 * _L + lane]
+            + e1 * U1[0 * _L + lane]
+            + e2 * U2[0 * _L + lane]
+            + e3 * U3[0 * _L + lane]
+        )
+        v0 = (
+            e0 * U0[4 * _L + lane]
+            + e1 * U1[4 * _L + lane]
+            + e2 * U2[4 * _L + lane]
+            + e3 * U3[4 * _L + lane]
+        )
+        q1 = (
+            e0 * U0[1 * _L + lane]
+            + e1 * U1[1 * _L + lane]
+            + e2 * U2[1 * _L + lane]
+            + e3 * U3[1 * _L + lane]
+        )
+        v1 = (
+            e0 * U0[5 * _L + lane]
+            + e1 * U1[5 * _L + lane]
+            + e2 * U2[5 * _L + lane]
+            + e3 * U3[5 * _L + lane]
+        )
+        q2 = (
+            e0 * U0[2 * _L + lane]
+            + e1 * U1[2 * _L + lane]
+            + e2 * U2[2 * _L + lane]
+            + e3 * U3[2 * _L + lane]
+        )
+        v2 = (
+            e0 * U0[6 * _L + lane]
+            + e1 * U1[6 * _L + lane]
+            + e2 * U2[6 * _L + lane]
+            + e3 * U3[6 * _L + lane]
+        )
+        q3 = (
+            e0 * U0[3 * _L + lane]
+            + e1 * U1[3 * _L + lane]
+            + e2 * U2[3 * _L + lane]
+            + e3 * U3[3 * _L + lane]
+        )
+        v3 = (
+            e0 * U0[7 * _L + lane]
+            + e1 * U1[7 * _L + lane]
+            + e2 * U2[7 * _L + lane]
+            + e3 * U3[7 * _L + lane]
+        )
+        x0, x1, x2, x3 = _block_solve(LU, hJq, dinv, lane, q0, q1, q2, q3, v0, v1, v2, v3)
+        d[0 * _L + lane] = q0 + h * x0
+        d[1 * _L + lane] = q1 + h * x1
+        d[2 * _L + lane] = q2 + h * x2
+        d[3 * _L + lane] = q3 + h * x3
+        d[4 * _L + lane] = x0
+        d[5 * _L + lane] = x1
+        d[6 * _L + lane] = x2
+        d[7 * _L + lane] = x3
+
+
+@compiled
+def _ros_step(y, ub, c, hg, gam, a, C, m, e, refresh, w, n):
+    """One ROS34PW2 step for n lanes with per-lane hγ (hg): y1 (w[12]) and d (w[13]).
 
     With ``refresh`` the Jacobian is evaluated at y (fused with stage 1's
     accelerations) and S refactorised; otherwise the previous factorisation is
-    reused (W-method). Returns the count of lanes flagged by _factor.
+    reused (W-method).
     """
-    bad = 0
-    for s in range(4):
-        for k in range(8):
-            for lane in range(n):
-                ytmp[k, lane] = y[k, lane]
-            for j in range(s):
-                asj = a[s, j]
-                for lane in range(n):
-                    ytmp[k, lane] += asj * U[j, k, lane]
-        trig_lanes(ytmp, trig, n)
-        if s == 0 and refresh:
-            _acc_jac(ytmp, trig, ub, c, acc, jac, n)
-            bad = _factor(jac, hg, S, hJq, dinv, n)
-        else:
-            _acc(ytmp, trig, ub, c, acc, n)
-        # r = hγ g(ytmp) + γ Σ c_sj U_j   (hγ · c_sj / h = γ c_sj)
-        for i in range(4):
-            for lane in range(n):
-                rq[i, lane] = hg[lane] * ytmp[4 + i, lane]
-                rv[i, lane] = hg[lane] * acc[i, lane]
-            for j in range(s):
-                gc = gam * C[s, j]
-                for lane in range(n):
-                    rq[i, lane] += gc * U[j, i, lane]
-                    rv[i, lane] += gc * U[j, 4 + i, lane]
-        for i in range(4):
-            for j in range(4):
-                for lane in range(n):
-                    rv[i, lane] += hJq[i, j, lane] * rq[j, lane]
-        _solve(S, dinv, rv, n)
-        for i in range(4):
-            for lane in range(n):
-                U[s, i, lane] = rq[i, lane] + hg[lane] * rv[i, lane]
-                U[s, 4 + i, lane] = rv[i, lane]
-    for k in range(8):
-        for lane in range(n):
-            y1[k, lane] = y[k, lane] + m[0] * U[0, k, lane] + m[1] * U[1, k, lane] \
-                + m[2] * U[2, k, lane] + m[3] * U[3, k, lane]
-    # Filtered error estimate d = (I − hγ J)⁻¹ (y1 − ŷ1) (Shampine): the plain
-    # difference keeps the stiff joint transient that the L-stable y1 damps and
-    # the embedded ŷ1 does not, so it would not shrink with h.
-    for i in range(4):
-        for lane in range(n):
-            rq[i, lane] = e[0] * U[0, i, lane] + e[1] * U[1, i, lane] \
-                + e[2] * U[2, i, lane] + e[3] * U[3, i, lane]
-            rv[i, lane] = e[0] * U[0, 4 + i, lane] + e[1] * U[1, 4 + i, lane] \
-                + e[2] * U[2, 4 + i, lane] + e[3] * U[3, 4 + i, lane]
-    for i in range(4):
-        for j in range(4):
-            for lane in range(n):
-                rv[i, lane] += hJq[i, j, lane] * rq[j, lane]
-    _solve(S, dinv, rv, n)
-    for i in range(4):
-        for lane in range(n):
-            d[i, lane] = rq[i, lane] + hg[lane] * rv[i, lane]
-            d[4 + i, lane] = rv[i, lane]
-    return bad
+    U0, U1, U2, U3, Z, ytmp, trig, acc, jac, LU, hJq, dinv, y1, d = w
+    # stage 1: at y itself
+    trig_lanes(y, trig, n)
+    if refresh:
+        _acc_jac(y, trig, ub, c, acc, jac, n)
+        _factor(jac, hg, LU, hJq, dinv, n)
+    else:
+        _acc(y, trig, ub, c, acc, n)
+    _stage_solve(y, acc, Z, Z, Z, 0.0, 0.0, 0.0, hg, hJq, LU, dinv, U0, n)
+    # stage 2
+    _stage_point(y, U0, Z, Z, a[1, 0], 0.0, 0.0, ytmp, n)
+    trig_lanes(ytmp, trig, n)
+    _acc(ytmp, trig, ub, c, acc, n)
+    _stage_solve(ytmp, acc, U0, Z, Z, gam * C[1, 0], 0.0, 0.0, hg, hJq, LU, dinv, U1, n)
+    # stage 3
+    _stage_point(y, U0, U1, Z, a[2, 0], a[2, 1], 0.0, ytmp, n)
+    trig_lanes(ytmp, trig, n)
+    _acc(ytmp, trig, ub, c, acc, n)
+    _stage_solve(ytmp, acc, U0, U1, Z, gam * C[2, 0], gam * C[2, 1], 0.0, hg, hJq, LU, dinv, U2, n)
+    # stage 4
+    _stage_point(y, U0, U1, U2, a[3, 0], a[3, 1], a[3, 2], ytmp, n)
+    trig_lanes(ytmp, trig, n)
+    _acc(ytmp, trig, ub, c, acc, n)
+    _stage_solve(
+        ytmp, acc, U0, U1, U2, gam * C[3, 0], gam * C[3, 1], gam * C[3, 2], hg, hJq, LU, dinv, U3, n
+    )
+    _combine(y, U0, U1, U2, U3, m, e, hg, hJq, LU, dinv, y1, d, n)
+
+
+@compiled
+def _work():
+    """The flat work arrays of one block: U0..U3, Z (zeros), ytmp, trig, acc, jac, LU, hJq,
+    dinv, y1, d (separate arrays, so the compiler can see that they never overlap)."""
+    return (
+        np.zeros(8 * _L),
+        np.zeros(8 * _L),
+        np.zeros(8 * _L),
+        np.zeros(8 * _L),
+        np.zeros(8 * _L),
+        np.zeros(8 * _L),
+        np.zeros(4 * _L),
+        np.zeros(4 * _L),
+        np.zeros(32 * _L),
+        np.zeros(16 * _L),
+        np.zeros(16 * _L),
+        np.zeros(4 * _L),
+        np.zeros(8 * _L),
+        np.zeros(8 * _L),
+    )
 
 
 @compiled
 def _finite_lanes(y, bad, n):
-    """bad[l] = 1 where any component of y[:, l] is not finite."""
+    """bad[l] = 1 where any component of lane l of y is not finite."""
     for lane in range(n):
-        v = y[0, lane] + y[1, lane] + y[2, lane] + y[3, lane] + y[4, lane] + y[5, lane] \
-            + y[6, lane] + y[7, lane]
+        v = 0.0
+        for k in range(8):
+            v += y[k * _L + lane]
         if not (v - v == 0.0):
             bad[lane] = 1
 
@@ -224,21 +489,29 @@ def _finite_lanes(y, bad, n):
 def _load(y0, ub_in, lo, n, y, ub):
     for lane in range(n):
         for k in range(8):
-            y[k, lane] = y0[lo + lane, k]
+            y[k * _L + lane] = y0[lo + lane, k]
         for k in range(4):
-            ub[k, lane] = ub_in[lo + lane, k]
+            ub[k * _L + lane] = ub_in[lo + lane, k]
 
 
 @compiled
 def _store(y, lo, n, out, slot):
     for lane in range(n):
         for k in range(8):
-            out[lo + lane, slot, k] = y[k, lane]
+            out[lo + lane, slot, k] = y[k * _L + lane]
+
+
+@compiled
+def _copy(src, dst, rows, n):
+    for k in range(rows):
+        for lane in range(n):
+            dst[k * _L + lane] = src[k * _L + lane]
 
 
 @compiled(parallel=True)
-def fixed_batch(y0, ub_in, c, h, nsteps, record, out, ok, err, jac_every, with_err, gam, a, C, m,
-                e):
+def fixed_batch(
+    y0, ub_in, c, h, nsteps, record, out, ok, err, jac_every, with_err, gam, a, C, m, e
+):
     """Fixed-step ROS34PW2 for N samples (rows of y0 (N, 8) and ub_in (N, 4)).
 
     States at the step indices ``record`` (sorted) go to out (N, len(record), 8);
@@ -246,104 +519,82 @@ def fixed_batch(y0, ub_in, c, h, nsteps, record, out, ok, err, jac_every, with_e
     accumulated error estimate E goes to err (N, 8).
     """
     N = y0.shape[0]
-    nblocks = (N + LANES - 1) // LANES
+    nblocks = (N + _L - 1) // _L
     nrec = record.shape[0]
     for b in prange(nblocks):
-        lo = b * LANES
-        n = min(LANES, N - lo)
-        y = np.empty((8, LANES))
-        ub = np.empty((4, LANES))
-        S = np.empty((4, 4, LANES))
-        hJq = np.empty((4, 4, LANES))
-        dinv = np.empty((4, LANES))
-        jac = np.empty((4, 8, LANES))
-        U = np.empty((4, 8, LANES))
-        ytmp = np.empty((8, LANES))
-        trig = np.empty((4, LANES))
-        acc = np.empty((4, LANES))
-        rq = np.empty((4, LANES))
-        rv = np.empty((4, LANES))
-        y1 = np.empty((8, LANES))
-        d = np.empty((8, LANES))
-        E = np.zeros((8, LANES))
-        hg = np.full(LANES, h * gam)
-        bad = np.zeros(LANES, dtype=np.int64)
+        lo = b * _L
+        n = min(_L, N - lo)
+        w = _work()
+        y = np.zeros(8 * _L)
+        ub = np.zeros(4 * _L)
+        Eq = np.zeros(4 * _L)
+        Ev = np.zeros(4 * _L)
+        hg = np.full(_L, h * gam)
+        bad = np.zeros(_L, dtype=np.int64)
         _load(y0, ub_in, lo, n, y, ub)
         ri = 0
         while ri < nrec and record[ri] == 0:
             _store(y, lo, n, out, ri)
             ri += 1
         for step in range(1, nsteps + 1):
-            _ros_step(y, ub, c, hg, gam, a, C, m, e, (step - 1) % jac_every == 0, S, hJq, dinv,
-                      jac, U, ytmp, trig, acc, rq, rv, y1, d, n)
-            for k in range(8):
-                for lane in range(n):
-                    y[k, lane] = y1[k, lane]
+            _ros_step(y, ub, c, hg, gam, a, C, m, e, (step - 1) % jac_every == 0, w, n)
+            _copy(w[12], y, 8, n)
             if with_err:
+                d = w[13]
                 for i in range(4):
                     for lane in range(n):
-                        E[4 + i, lane] += abs(d[4 + i, lane])
-                        E[i, lane] += abs(d[i, lane]) + h * E[4 + i, lane]
+                        Ev[i * _L + lane] += abs(d[(4 + i) * _L + lane])
+                        Eq[i * _L + lane] += abs(d[i * _L + lane]) + h * Ev[i * _L + lane]
             _finite_lanes(y, bad, n)
             while ri < nrec and record[ri] == step:
                 _store(y, lo, n, out, ri)
                 ri += 1
         for lane in range(n):
             ok[lo + lane] = bad[lane] == 0
-            for k in range(8):
-                err[lo + lane, k] = E[k, lane] if bad[lane] == 0 else math.inf
+            for k in range(4):
+                err[lo + lane, k] = Eq[k * _L + lane] if bad[lane] == 0 else math.inf
+                err[lo + lane, 4 + k] = Ev[k * _L + lane] if bad[lane] == 0 else math.inf
 
 
 @compiled(parallel=True)
-def adaptive_batch(y0, ub_in, c, t_rec, tol, h0, max_steps, out, ok, err, nsteps, gam, a, C, m,
-                   e):
+def adaptive_batch(y0, ub_in, c, t_rec, tol, h0, max_steps, out, ok, err, nsteps, gam, a, C, m, e):
     """Error-controlled ROS34PW2 for N samples, each with its own step size.
 
-    A step is accepted when max_k |d_k| / (tol · SCALE_k) ≤ 1 (d the embedded
-    difference); the next step is h · clamp(0.9 · err^(−1/3), 0.2, 5). Steps are
-    shortened to land exactly on the times ``t_rec`` (sorted, last = the end),
-    where states go to out (N, len(t_rec), 8). The Jacobian is evaluated at the
-    start of every step. A sample that needs more than ``max_steps`` steps, or
-    whose step falls below 1e-12 of the horizon, is marked not ok. nsteps[i]
-    counts sample i's accepted steps; err (N, 8) gets the accumulated estimate.
+    A step is accepted when max_k |d_k| / (tol · SCALE_k) ≤ 1 (d the filtered
+    embedded estimate); the next step is h · clamp(0.9 · err^(−1/3), 0.2, 5).
+    Steps are shortened to land exactly on the times ``t_rec`` (sorted, last =
+    the end), where states go to out (N, len(t_rec), 8). The Jacobian is
+    evaluated at the start of every step. A sample that needs more than
+    ``max_steps`` steps, or whose step falls below 1e-12 of the horizon, is
+    marked not ok. nsteps[i] counts sample i's accepted steps; err (N, 8) gets
+    the accumulated estimate.
     """
     N = y0.shape[0]
-    nblocks = (N + LANES - 1) // LANES
+    nblocks = (N + _L - 1) // _L
     nrec = t_rec.shape[0]
     T = t_rec[nrec - 1]
     hmin = 1e-12 * T
     for b in prange(nblocks):
-        lo = b * LANES
-        n = min(LANES, N - lo)
-        y = np.empty((8, LANES))
-        ub = np.empty((4, LANES))
-        S = np.empty((4, 4, LANES))
-        hJq = np.empty((4, 4, LANES))
-        dinv = np.empty((4, LANES))
-        jac = np.empty((4, 8, LANES))
-        U = np.empty((4, 8, LANES))
-        ytmp = np.empty((8, LANES))
-        trig = np.empty((4, LANES))
-        acc = np.empty((4, LANES))
-        rq = np.empty((4, LANES))
-        rv = np.empty((4, LANES))
-        y1 = np.empty((8, LANES))
-        d = np.empty((8, LANES))
-        E = np.zeros((8, LANES))
-        t = np.zeros(LANES)
-        hnext = np.full(LANES, h0)
-        hstep = np.empty(LANES)
-        hg = np.empty(LANES)
-        enorm = np.empty(LANES)
-        ri = np.zeros(LANES, dtype=np.int64)
-        done = np.zeros(LANES, dtype=np.int64)
-        bad = np.zeros(LANES, dtype=np.int64)
-        count = np.zeros(LANES, dtype=np.int64)
+        lo = b * _L
+        n = min(_L, N - lo)
+        w = _work()
+        y = np.zeros(8 * _L)
+        ub = np.zeros(4 * _L)
+        Eq = np.zeros(4 * _L)
+        Ev = np.zeros(4 * _L)
+        t = np.zeros(_L)
+        hnext = np.full(_L, h0)
+        hstep = np.empty(_L)
+        hg = np.empty(_L)
+        ri = np.zeros(_L, dtype=np.int64)
+        done = np.zeros(_L, dtype=np.int64)
+        bad = np.zeros(_L, dtype=np.int64)
+        count = np.zeros(_L, dtype=np.int64)
         _load(y0, ub_in, lo, n, y, ub)
         for lane in range(n):
             while ri[lane] < nrec and t_rec[ri[lane]] <= 0.0:
                 for k in range(8):
-                    out[lo + lane, ri[lane], k] = y[k, lane]
+                    out[lo + lane, ri[lane], k] = y[k * _L + lane]
                 ri[lane] += 1
             if ri[lane] == nrec:
                 done[lane] = 1
@@ -356,32 +607,29 @@ def adaptive_batch(y0, ub_in, c, t_rec, tol, h0, max_steps, out, ok, err, nsteps
                 hl = min(hnext[lane], target - t[lane])
                 hstep[lane] = hl if done[lane] == 0 else hnext[lane]
                 hg[lane] = hstep[lane] * gam
-            _ros_step(y, ub, c, hg, gam, a, C, m, e, True, S, hJq, dinv, jac, U, ytmp, trig, acc,
-                      rq, rv, y1, d, n)
-            for lane in range(n):
-                en = 0.0
-                for k in range(8):
-                    en = max(en, abs(d[k, lane]) / (tol * SCALE[k]))
-                enorm[lane] = en
+            _ros_step(y, ub, c, hg, gam, a, C, m, e, True, w, n)
+            y1, d = w[12], w[13]
             remaining = 0
             for lane in range(n):
                 if done[lane] == 1:
                     continue
-                en = enorm[lane]
+                en = 0.0
+                for k in range(8):
+                    en = max(en, abs(d[k * _L + lane]) / (tol * _SCALE[k]))
                 hl = hstep[lane]
                 if en <= 1.0:  # accept (NaN is never accepted)
                     for k in range(8):
-                        y[k, lane] = y1[k, lane]
+                        y[k * _L + lane] = y1[k * _L + lane]
                     for i in range(4):
-                        E[4 + i, lane] += abs(d[4 + i, lane])
-                        E[i, lane] += abs(d[i, lane]) + hl * E[4 + i, lane]
+                        Ev[i * _L + lane] += abs(d[(4 + i) * _L + lane])
+                        Eq[i * _L + lane] += abs(d[i * _L + lane]) + hl * Ev[i * _L + lane]
                     t[lane] += hl
                     count[lane] += 1
                     target = t_rec[ri[lane]]
                     if t[lane] >= target * (1.0 - 1e-13):
                         t[lane] = target
                         for k in range(8):
-                            out[lo + lane, ri[lane], k] = y[k, lane]
+                            out[lo + lane, ri[lane], k] = y[k * _L + lane]
                         ri[lane] += 1
                         if ri[lane] == nrec:
                             done[lane] = 1
@@ -401,15 +649,16 @@ def adaptive_batch(y0, ub_in, c, t_rec, tol, h0, max_steps, out, ok, err, nsteps
         for lane in range(n):
             ok[lo + lane] = bad[lane] == 0
             nsteps[lo + lane] = count[lane]
-            for k in range(8):
-                err[lo + lane, k] = E[k, lane] if bad[lane] == 0 else math.inf
+            for k in range(4):
+                err[lo + lane, k] = Eq[k * _L + lane] if bad[lane] == 0 else math.inf
+                err[lo + lane, 4 + k] = Ev[k * _L + lane] if bad[lane] == 0 else math.inf
 
 
 @compiled
-def _rk4_stage(y, k_prev, w, ytmp, n):
+def _rk4_stage(y, k_prev, wgt, ytmp, n):
     for i in range(8):
         for lane in range(n):
-            ytmp[i, lane] = y[i, lane] + w * k_prev[i, lane]
+            ytmp[i * _L + lane] = y[i * _L + lane] + wgt * k_prev[i * _L + lane]
 
 
 @compiled
@@ -418,29 +667,29 @@ def _deriv(ytmp, trig, ub, c, acc, kk, n):
     _acc(ytmp, trig, ub, c, acc, n)
     for i in range(4):
         for lane in range(n):
-            kk[i, lane] = ytmp[4 + i, lane]
-            kk[4 + i, lane] = acc[i, lane]
+            kk[i * _L + lane] = ytmp[(4 + i) * _L + lane]
+            kk[(4 + i) * _L + lane] = acc[i * _L + lane]
 
 
 @compiled(parallel=True)
 def rk4_batch(y0, ub_in, c, h, nsteps, record, out, ok):
     """Classical RK4 with lanes (stable only for h below about 2.8/|λ_fast|; for the benchmark)."""
     N = y0.shape[0]
-    nblocks = (N + LANES - 1) // LANES
+    nblocks = (N + _L - 1) // _L
     nrec = record.shape[0]
     for b in prange(nblocks):
-        lo = b * LANES
-        n = min(LANES, N - lo)
-        y = np.empty((8, LANES))
-        ub = np.empty((4, LANES))
-        trig = np.empty((4, LANES))
-        acc = np.empty((4, LANES))
-        ytmp = np.empty((8, LANES))
-        k1 = np.empty((8, LANES))
-        k2 = np.empty((8, LANES))
-        k3 = np.empty((8, LANES))
-        k4 = np.empty((8, LANES))
-        bad = np.zeros(LANES, dtype=np.int64)
+        lo = b * _L
+        n = min(_L, N - lo)
+        y = np.zeros(8 * _L)
+        ub = np.zeros(4 * _L)
+        trig = np.zeros(4 * _L)
+        acc = np.zeros(4 * _L)
+        ytmp = np.zeros(8 * _L)
+        k1 = np.zeros(8 * _L)
+        k2 = np.zeros(8 * _L)
+        k3 = np.zeros(8 * _L)
+        k4 = np.zeros(8 * _L)
+        bad = np.zeros(_L, dtype=np.int64)
         _load(y0, ub_in, lo, n, y, ub)
         ri = 0
         while ri < nrec and record[ri] == 0:
@@ -456,8 +705,8 @@ def rk4_batch(y0, ub_in, c, h, nsteps, record, out, ok):
             _deriv(ytmp, trig, ub, c, acc, k4, n)
             for i in range(8):
                 for lane in range(n):
-                    y[i, lane] += h / 6.0 * (k1[i, lane] + 2.0 * k2[i, lane] + 2.0 * k3[i, lane]
-                                             + k4[i, lane])
+                    j = i * _L + lane
+                    y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
             _finite_lanes(y, bad, n)
             while ri < nrec and record[ri] == step:
                 _store(y, lo, n, out, ri)

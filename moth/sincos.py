@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 
+from moth.generated.lanes import LANES as _L
 from moth.jit import compiled
 
 __all__ = ["sin_cos", "trig_lanes"]
@@ -60,11 +61,15 @@ def sin_cos(x):
 
 @compiled
 def trig_lanes(state, trig, n):
-    """trig[:, l] = (sin θ, cos θ, sin φ, cos φ) of state[:, l] for l < n (state (8, L))."""
+    """(sin θ, cos θ, sin φ, cos φ) of lanes 0 … n − 1 of a flat lane state.
+
+    ``state`` (8 · LANES,) and ``trig`` (4 · LANES,) flat lane arrays (entry k of
+    a lane at ``[k * LANES + lane]``, see :mod:`moth.rosenbrock`).
+    """
     for lane in range(n):
-        s, c = sin_cos(state[2, lane])
-        trig[0, lane] = s
-        trig[1, lane] = c
-        s, c = sin_cos(state[3, lane])
-        trig[2, lane] = s
-        trig[3, lane] = c
+        s, c = sin_cos(state[2 * _L + lane])
+        trig[lane] = s
+        trig[_L + lane] = c
+        s, c = sin_cos(state[3 * _L + lane])
+        trig[2 * _L + lane] = s
+        trig[3 * _L + lane] = c

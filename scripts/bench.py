@@ -1,20 +1,22 @@
-"""Flight-engine benchmark: prints one table, everything measured in this process.
+"""Flight-engine benchmark: prints one table, everything measured in this run.
 
 Rows:
-- the engine's 20 ms rollouts per second for 2500 samples, at the screening and
-  at the accurate setting;
 - the authors' method on the same dynamics: one scipy odeint (LSODA) call per
-  sample with a numba-compiled right-hand side, measured on a subset on one core
-  and scaled to 2500 samples on all cores (as their multiprocessing did);
-- the engine's speed-up over that;
-- the wall time of one paper-scale flight (10 s, 2500 samples; target ≤ 60 s
-  on 2 cores) — skip with --quick;
-- the maximum scaled error against Radau (rtol 1e-11, atol 1e-12) over random
-  controls from the paper's box;
-- on a few re-plans of a real flight, the share where the engine picks the same
-  winner as a Radau screening of the same samples.
+  sample with a numba-compiled right-hand side, run in a process pool over all
+  cores as their multiprocessing did (measured on a subset);
+- the engine's tiers: rollouts per second for 2500 samples at 10 and 40 fixed
+  steps per 20 ms and at the accurate setting;
+- one paper-scale flight (10 s, 2500 samples) of fa-regular under the
+  paper-text box (target ≤ 10 s and ≥ 120× the authors' method), and of the
+  costliest group under the authors-code box (target ≤ 20 s; the costliest is
+  found from short flights of all eight groups) — skip both with --quick;
+- the accurate setting's worst scaled error against Radau (rtol 1e-11) for
+  both abdomen sizes and both boxes, with the extreme torques included;
+- the certificate: at states of real flights, the same winner as integrating
+  every sample accurately, and every accurate loss inside its screened
+  interval.
 
-Usage: python scripts/bench.py [--quick] [--accuracy-samples 100] [--winner-replans 3]
+Usage: python scripts/bench.py [--quick] [--accuracy-samples 24] [--odeint-samples 60]
 """
 
 from __future__ import annotations
@@ -23,137 +25,186 @@ import argparse
 import math
 import os
 import time
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
+Y0 = np.array([0.0, 0.0, math.pi / 2, 3 * math.pi / 2, 0, 0, 0, 0])
 
-def _box(rng, n, wing=True):
-    from moth.control import ControlBox, draw_controls
 
-    return draw_controls(rng, n, ControlBox(), wing)
+def _odeint_chunk(args):
+    """One worker of the authors' method: odeint per sample over [0, 5, 20] ms."""
+    group, abdomen, ub = args
+    from scipy.integrate import odeint
+
+    from moth import integrate
+    from moth.model import params
+
+    c = integrate.constants(params(group, abdomen))
+    d = np.empty(8)
+
+    def f(y, t, ui):
+        integrate._rhs(y, ui, c, d)
+        return d.copy()
+
+    t = time.perf_counter()
+    for ui in ub:
+        odeint(f, Y0, [0.0, 0.005, 0.02], args=(ui,))
+    return time.perf_counter() - t
+
+
+def _warm(_):
+    from moth import integrate  # noqa: F401  (compiles / loads the rhs once per worker)
+    return _odeint_chunk(("fa", "regular", np.zeros((1, 4))))
+
+
+def _hard(box, n, rng):
+    from moth.control import draw_controls
+
+    u = draw_controls(rng, n, box, True)
+    lo, hi = box.tau_abdo
+    return np.vstack([u, [[box.F[1], 0.3, hi, box.tau_wing[1]], [box.F[1], 4.0, lo, box.tau_wing[0]]]])
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--quick", action="store_true", help="skip the 10 s paper-scale flight")
-    ap.add_argument("--accuracy-samples", type=int, default=100)
-    ap.add_argument("--winner-replans", type=int, default=3)
-    ap.add_argument("--winner-samples", type=int, default=300)
-    ap.add_argument("--odeint-samples", type=int, default=40)
+    ap.add_argument("--quick", action="store_true", help="skip the paper-scale flights")
+    ap.add_argument("--accuracy-samples", type=int, default=24)
+    ap.add_argument("--odeint-samples", type=int, default=60)
+    ap.add_argument("--probe-duration", type=float, default=0.5,
+                    help="flight time [s] of the short flights that find the costliest group")
     args = ap.parse_args(argv)
 
     import numba as nb
-    from scipy.integrate import odeint
 
     from moth import integrate
-    from moth.control import fly, loss
+    from moth.control import ControlBox, _weight_vector, draw_controls, fly, loss
     from moth.goal import goal_state
-    from moth.model import params
+    from moth.model import GROUPS, params
     from moth.reference import reference_rollout, scaled_error
+    from moth.selection import MID_STEPS, SAFETY, SCREEN_STEPS, loss_bounds, select
 
+    boxes = {"paper-text": ControlBox(), "authors-code": ControlBox(tau_abdo=(-1e6, 1e6))}
     cores = os.cpu_count() or 1
     threads = nb.get_num_threads()
     rows = []
     rng = np.random.default_rng(2026)
-    y0 = np.array([0.0, 0.0, math.pi / 2, 3 * math.pi / 2, 0, 0, 0, 0])
     p = params("fa", "regular")
-    u = _box(rng, 2500)
-    integrate.rollout(y0, u[:4], 0.02, p, steps=4)  # compile
+    u = draw_controls(rng, 2500, boxes["paper-text"], True)
+    integrate.rollout(Y0, u[:4], 0.02, p, steps=4)  # compile
+    integrate.rollout(Y0, u[:4], 0.02, p)
 
-    def per_second(steps, method="ros34pw2", repeat=3):
+    # -- the authors' method: odeint per sample, compiled rhs, a pool over all cores -------
+    ub = integrate.body_controls(u[: args.odeint_samples])
+    chunks = np.array_split(ub, cores)
+    with ProcessPoolExecutor(cores) as pool:
+        list(pool.map(_warm, range(cores)))
+        t = time.perf_counter()
+        per_worker = list(pool.map(_odeint_chunk, [("fa", "regular", ch) for ch in chunks]))
+        wall = time.perf_counter() - t
+    odeint_rate = len(ub) / wall
+    rows.append(("authors' method: odeint (LSODA) per sample, numba rhs", f"{odeint_rate:,.0f}",
+                 "1.0×", f"{cores} processes; {1e3 * sum(per_worker) / len(ub):.2f} ms/rollout/core"))
+    authors_flight = 2000 * 2500 / odeint_rate
+
+    def per_second(repeat=3, **kw):
         best = math.inf
         for _ in range(repeat):
             t = time.perf_counter()
-            integrate.rollout(y0, u, 0.02, p, steps=steps, method=method)
+            integrate.rollout(Y0, u, 0.02, p, **kw)
             best = min(best, time.perf_counter() - t)
         return 2500 / best
 
-    # -- the authors' method: odeint per sample, compiled rhs, one core ----------
-    c = integrate.constants(p)
-    ub = integrate.body_controls(u)
-
-    def odeint_rollout(i):
-        def f(y, t):
-            d = np.empty(8)
-            integrate._rhs(y, ub[i], c, d)
-            return d
-        return odeint(f, y0, [0.0, 0.005, 0.02])[-1]
-
-    odeint_rollout(0)
-    m = args.odeint_samples
-    t = time.perf_counter()
-    for i in range(m):
-        odeint_rollout(i)
-    odeint_per_sample = (time.perf_counter() - t) / m
-    odeint_rate = cores / odeint_per_sample  # rollouts/s on all cores
-    rows.append(("authors' method: odeint (LSODA) per sample, numba rhs", f"{odeint_rate:,.0f}",
-                 "1.0×", f"{odeint_per_sample * 1e3:.2f} ms/rollout on 1 core, ×{cores} cores"))
-
-    for label, steps in (("engine, screening setting", integrate.SCREEN_STEPS),
-                         ("engine, accurate setting", integrate.DEFAULT_STEPS)):
-        r = per_second(steps)
-        rows.append((f"{label} (ROS34PW2, {steps} steps / 20 ms)", f"{r:,.0f}",
-                     f"{r / odeint_rate:.1f}×", f"{threads} numba threads"))
-    r = per_second(int(0.02 / 40e-6), "rk4", repeat=1)
+    for label, kw in ((f"engine, tier 0 ({SCREEN_STEPS} steps, Jacobian every 10)",
+                       {"steps": SCREEN_STEPS, "jac_every": 10}),
+                      (f"engine, tier 1 ({MID_STEPS} steps, Jacobian every 10)",
+                       {"steps": MID_STEPS, "jac_every": 10}),
+                      ("engine, accurate setting (error-controlled, tol 1e-7)", {}),
+                      ("engine, fixed 1000 steps (the former accurate setting)", {"steps": 1000})):
+        r = per_second(**kw)
+        rows.append((label, f"{r:,.0f}", f"{r / odeint_rate:.1f}×", f"{threads} numba threads"))
+    r = per_second(repeat=1, steps=500, method="rk4")
     rows.append(("explicit RK4 at its stability limit (40 µs)", f"{r:,.0f}", f"{r / odeint_rate:.1f}×",
                  "for comparison"))
-
-    # -- one re-plan of the controller (screen 2500 + refine) -------------------
-    t = time.perf_counter()
-    f = fly(p, duration=0.1, samples=2500, seed=1)
-    per_replan = (time.perf_counter() - t) / len(f.loss)
-    rows.append(("controller: one re-plan (screen 2500 + refine 8)", f"{2500 / per_replan:,.0f}",
-                 f"{2500 / per_replan / odeint_rate:.1f}×",
-                 f"{per_replan * 1e3:.1f} ms/re-plan → {per_replan * 2000:.0f} s per 10 s flight"))
-    authors_flight = 2000 * 2500 / odeint_rate
-    rows.append(("authors' method: one 10 s flight (estimated)", "", "",
+    rows.append(("authors' method: one 10 s flight (from the row above)", "", "",
                  f"{authors_flight / 60:.1f} min on {cores} cores"))
 
-    if not args.quick:
+    def flight_row(label, group, abdomen, box, target):
+        pg = params(group, abdomen)
+        fly(pg, duration=0.01, samples=100, seed=1, box=box)  # warm
         t = time.perf_counter()
-        f = fly(p, duration=10.0, samples=2500, seed=0)
+        f = fly(pg, duration=10.0, samples=2500, seed=0, box=box)
         wall = time.perf_counter() - t
-        rows.append(("paper-scale flight, fa-regular (10 s, 2500 samples)", "", "",
-                     f"{wall:.1f} s wall (target ≤ 60 s); speed-up {authors_flight / wall:.1f}×"))
+        s = f.summary()
+        rows.append((label, "", "", f"{wall:.1f} s wall (target ≤ {target} s); "
+                     f"{authors_flight / wall:.0f}× the authors' method; accurate per re-plan "
+                     f"median {s['refined_median']:.0f}, max {s['refined_max']}"))
 
-    # -- accuracy against Radau ------------------------------------------------
-    worst = {}
+    if not args.quick:
+        flight_row("paper-scale flight, fa-regular, paper-text (10 s, 2500)", "fa", "regular",
+                   boxes["paper-text"], 10)
+        cost = {}
+        for g in GROUPS:
+            t, a = g.split("-")
+            pg = params(t, a)
+            fly(pg, duration=0.01, samples=100, seed=1, box=boxes["authors-code"])
+            t0 = time.perf_counter()
+            fly(pg, duration=args.probe_duration, samples=2500, seed=0, box=boxes["authors-code"])
+            cost[g] = time.perf_counter() - t0
+        worst = max(cost, key=cost.get)
+        rows.append((f"authors-code, {args.probe_duration} s probe flights", "", "",
+                     ", ".join(f"{g} {v / args.probe_duration * 10:.0f} s" for g, v in cost.items())
+                     + " per 10 s (est.)"))
+        t, a = worst.split("-")
+        flight_row(f"paper-scale flight, {worst} (costliest), authors-code", t, a,
+                   boxes["authors-code"], 20)
+
+    # -- accuracy of the accurate setting against Radau ----------------------------------
     for ab in ("regular", "reduced"):
-        pa = params("fa", ab)
-        ua = _box(rng, args.accuracy_samples)
-        ref = reference_rollout(y0, ua, 0.02, pa)
-        for steps in (integrate.DEFAULT_STEPS, integrate.SCREEN_STEPS):
-            err = scaled_error(integrate.rollout(y0, ua, 0.02, pa, steps=steps), ref)
-            worst[(ab, steps)] = float(np.max(err))
-    for (ab, steps), e in worst.items():
-        rows.append((f"max scaled error vs Radau, {ab}, {steps} steps", "", "",
-                     f"{e:.2e} over {args.accuracy_samples} controls"
-                     + (" (limit 1e-5)" if steps == integrate.DEFAULT_STEPS else " (screening only)")))
+        for name, box in boxes.items():
+            pa = params("fa", ab)
+            ua = _hard(box, args.accuracy_samples, rng)
+            ref = reference_rollout(Y0, ua, 0.02, pa, t_eval=[0.005, 0.02])
+            r = integrate.rollout(Y0, ua, 0.02, pa, fractions=(0.25,), full=True)
+            err = np.maximum(scaled_error(r.end, ref[:, 1]), scaled_error(r.at[0.25], ref[:, 0]))
+            rows.append((f"accurate setting vs Radau, {ab}, {name}", "", "",
+                         f"max {np.max(err):.1e} (limit 1e-5) over {len(ua)} controls, "
+                         f"max |φ̇| {np.max(np.abs(ref[:, 1, 7])):.0f} rad/s, "
+                         f"steps median {np.median(r.steps):.0f}, max {r.steps.max()}"))
 
-    # -- winner agreement with a Radau screening --------------------------------
-    f = fly(p, duration=0.2, samples=500, seed=5)
-    same = 0
-    idx = np.linspace(0, len(f.loss) - 1, args.winner_replans).astype(int)
-    for k in idx:
-        y = f.states[k]
-        g = goal_state(f.times[k] + 0.02)
-        uk = _box(np.random.default_rng([7, int(k)]), args.winner_samples)
-        ref_win = int(np.argmin(loss(reference_rollout(y, uk, 0.02, p, rtol=1e-10, atol=1e-11), g)))
-        # same samples through the engine's screening + refine
-        screened = integrate.rollout(y, uk, 0.02, p, steps=integrate.SCREEN_STEPS)
-        ls = loss(screened, g)
-        best = np.argsort(ls, kind="stable")[:8]
-        acc = integrate.rollout(y, uk[best], 0.02, p)
-        eng_win = int(best[np.argmin(loss(acc, g))])
-        same += eng_win == ref_win
-    rows.append(("same winner as a Radau screening", "", "",
-                 f"{same}/{len(idx)} re-plans ({args.winner_samples} samples each)"))
+    # -- the certificate at states of real flights ---------------------------------------
+    w = _weight_vector()
+    same = total = inside = checked = 0
+    for name, box in boxes.items():
+        for g in ("fs-reduced", "us-regular", "ua-reduced"):
+            t, a = g.split("-")
+            pg = params(t, a)
+            f = fly(pg, duration=0.1, samples=500, seed=11, box=box)
+            for k in (5, 15):
+                uk = draw_controls(np.random.default_rng([99, k]), 2500, box, pg.wing_torque)
+                gk = goal_state(np.array([f.times[k] + 0.02]))[0]
+                exact = integrate.rollout(f.states[k], uk, 0.02, pg)
+                la = loss(exact, gk)
+                sel = select(f.states[k], uk, gk, pg, 0.02, 0.25, w)
+                same += sel.index == int(np.argmin(la))
+                total += 1
+                for steps, sf in ((SCREEN_STEPS, SAFETY[0]), (MID_STEPS, SAFETY[1])):
+                    rr = integrate.rollout(f.states[k], uk, 0.02, pg, steps=steps, jac_every=10,
+                                           full=True)
+                    lo, hi = loss_bounds(rr.end, rr.err, gk, w, sf)
+                    fin = np.isfinite(la)
+                    inside += int(np.sum((lo[fin] <= la[fin] * (1 + 1e-12))
+                                         & (la[fin] <= hi[fin] * (1 + 1e-12))))
+                    checked += int(fin.sum())
+    rows.append(("certified winner = winner of all 2500 accurate", "", "",
+                 f"{same}/{total} re-plans (fs-reduced, us-regular, ua-reduced × both boxes)"))
+    rows.append(("accurate loss inside its tier-0/1 interval", "", "", f"{inside}/{checked} samples"))
 
-    w = max(len(r[0]) for r in rows)
-    print(f"{'what':<{w}}  {'rollouts/s':>12}  {'vs authors':>10}  notes")
-    print("-" * (w + 40))
+    width = max(len(r[0]) for r in rows)
+    print(f"{'what':<{width}}  {'rollouts/s':>12}  {'vs authors':>10}  notes")
+    print("-" * (width + 40))
     for r in rows:
-        print(f"{r[0]:<{w}}  {r[1]:>12}  {r[2]:>10}  {r[3]}")
+        print(f"{r[0]:<{width}}  {r[1]:>12}  {r[2]:>10}  {r[3]}")
     return 0
 
 

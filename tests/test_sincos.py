@@ -2,15 +2,21 @@
 
 import numpy as np
 
+from moth.generated.lanes import LANES
 from moth.sincos import trig_lanes
 
 
 def _trig(x):
-    state = np.zeros((8, x.size))
-    state[2] = x
-    state[3] = -x
+    """(sin x, cos x, sin −x, cos −x), through the lane function block by block."""
     out = np.empty((4, x.size))
-    trig_lanes(state, out, x.size)
+    for lo in range(0, x.size, LANES):
+        n = min(LANES, x.size - lo)
+        state = np.zeros((8, LANES))
+        state[2, :n] = x[lo:lo + n]
+        state[3, :n] = -x[lo:lo + n]
+        trig = np.empty((4, LANES))
+        trig_lanes(state.ravel(), trig.ravel(), n)
+        out[:, lo:lo + n] = trig[:, :n]
     return out
 
 
