@@ -157,7 +157,8 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
     y0 : array (8,), optional
         Initial state; default at rest at the origin, θ₀ = params.theta0, φ₀ = params.phi0.
     progress : bool
-        Show a progress bar (tqdm).
+        Show progress on stderr (:func:`moth.progress.progress`: a tqdm bar on a
+        terminal, plain lines in logs).
 
     Returns
     -------
@@ -217,10 +218,9 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
                       params=params, settings=settings, seed=seed,
                       wall_time=time.perf_counter() - t0, complete=complete)
 
-    bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=n, unit="replan", desc=params.group, leave=False)
+    from moth.progress import progress as make_progress
+
+    bar = make_progress(n, params.group, unit="replan", enabled=progress)
     t0 = time.perf_counter()
     try:
         for k in range(n):
@@ -253,9 +253,7 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
             losses[k] = la[j]
             y = acc.at[execute][j].copy()
             states[k + 1] = y
-            if bar is not None:
-                bar.update(1)
+            bar.update(1)
     finally:
-        if bar is not None:
-            bar.close()
+        bar.close()
     return result(n, True)

@@ -44,6 +44,18 @@ def test_report_from_tiny_study(tiny_study, capsys):
     assert js["claims"][5]["verdict"] != "disagree"
 
 
+def test_flights_csv_paths_relative_to_the_study(tiny_study, tmp_path, monkeypatch):
+    import shutil
+
+    work = tmp_path / "moved"
+    shutil.copytree(tiny_study, work)
+    monkeypatch.chdir(tmp_path)                 # a relative study path, another cwd
+    report.write_report("moved")
+    csv = pd.read_csv(work / "flights.csv")
+    assert csv["path"].iloc[0] == "flights/fa-regular/run-000.nc"
+    assert all((work / p).exists() for p in csv["path"])
+
+
 def test_report_names_corrupt_file(tiny_study, tmp_path):
     import shutil
 

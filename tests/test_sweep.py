@@ -219,3 +219,26 @@ def test_cli_bad_input_returns_2(tmp_path, capsys):
     assert "runs" in capsys.readouterr().err
     assert main(["sweep", "--out", str(tmp_path), "--groups", "zz", "--no-progress"]) == 2
     assert "unknown group 'zz'" in capsys.readouterr().err
+
+
+def test_lock_removed_when_done_and_refuses_a_second_sweep(serial, tmp_path):
+    import fcntl
+
+    out, _ = serial
+    assert not (out / ".sweep.lock").exists()
+    held = open(tmp_path / ".sweep.lock", "a")  # another sweep holds the lock
+    fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    try:
+        with pytest.raises(ValueError, match="another sweep is running there"):
+            sweep.run_sweep(tmp_path, runs=1, groups=["fa-regular"], workers=1, **TINY)
+    finally:
+        held.close()
+    assert (tmp_path / ".sweep.lock").exists()  # not removed by the refused sweep
+
+
+def test_progress_off_a_terminal_is_plain_lines(tmp_path, capsys):
+    kw = dict(TINY, progress=True)
+    sweep.run_sweep(tmp_path, runs=1, groups=["fa-regular", "fs-regular"], workers=1, **kw)
+    err = capsys.readouterr().err
+    assert "\r" not in err
+    assert err.splitlines()[-1].startswith("sweep: 2/2 flights (100 %)")

@@ -288,7 +288,7 @@ def _table(header, rows) -> str:
     return "\n".join(lines)
 
 
-def _representatives(df):
+def _representatives(df, study_dir):
     """Per group, the complete flight with the median mean tracking error (lower median)."""
     from moth.flight import load_flight
 
@@ -297,7 +297,8 @@ def _representatives(df):
         d = df[(df["group"] == g) & df["complete"] & np.isfinite(df[TE].astype(float))]
         if len(d):
             d = d.sort_values(TE)
-            reps[g] = (load_flight(d.iloc[(len(d) - 1) // 2]["path"]), int(d.iloc[(len(d) - 1) // 2]["run"]))
+            row = d.iloc[(len(d) - 1) // 2]
+            reps[g] = (load_flight(pathlib.Path(study_dir) / row["path"]), int(row["run"]))
     return reps
 
 
@@ -329,7 +330,7 @@ def write_report(study_dir, alpha: float = 0.05) -> pathlib.Path:
     te, cot = an["metrics"][TE], an["metrics"][COT]
     figs = {"fig3": figures.fig3(df[df["complete"]], te["letters"], cot["letters"],
                                          d / "fig3.png")}
-    reps = _representatives(df)
+    reps = _representatives(df, d)
     for ab, name in zip(ABDOMENS, ("figA2_regular.png", "figA3_reduced.png")):
         fl = {g.split("-")[0]: f for g, (f, _) in reps.items() if g.endswith(ab)}
         figs[ab] = figures.timeseries(fl, ab, d / name)

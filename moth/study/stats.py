@@ -113,7 +113,9 @@ def _load(path):
 def flight_table(study_dir):
     """Per-flight summaries of every result file of a study folder, as a pandas DataFrame.
 
-    Rows are sorted by group (in :data:`moth.model.GROUPS` order) and run.
+    Rows are sorted by group (in :data:`moth.model.GROUPS` order) and run. The
+    ``path`` column is relative to ``study_dir`` (``flights/<group>/run-<NNN>.nc``),
+    whatever the working directory.
 
     Raises
     ------
@@ -124,7 +126,8 @@ def flight_table(study_dir):
     """
     import pandas as pd
 
-    rows = [flight_row(_load(path), run=run, path=path) for _, run, path in _flight_files(study_dir)]
+    rows = [flight_row(_load(path), run=run, path=path.relative_to(study_dir).as_posix())
+            for _, run, path in _flight_files(study_dir)]
     df = pd.DataFrame(rows, columns=COLUMNS)
     if df.empty:
         return df

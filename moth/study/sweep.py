@@ -327,6 +327,28 @@ class _Lazy:
         return fly_task(self.task, single_thread=False)
 
 
+def _acquire_lock(path: pathlib.Path, out):
+    """Hold an exclusive lock on ``path`` (created), which the finished sweep removes.
+
+    Because the file is unlinked on completion, a lock taken on a file that was
+    unlinked meanwhile is worthless: retry until the locked file is the one at ``path``.
+    """
+    while True:
+        lock = open(path, "a")  # noqa: SIM115 - held for the whole sweep
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            lock.close()
+            raise ValueError(f"output folder {out}: another sweep is running there") from None
+        try:
+            same = os.stat(path).st_ino == os.fstat(lock.fileno()).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            return lock
+        lock.close()
+
+
 def run_sweep(out, runs: int = 40, duration: float = 10.0, samples: int = 2500, groups=None,
               workers: int | None = None, dask: str | None = None, seed: int = 0,
               screen_steps: int | None = None, horizon: float = 0.02, execute: float = 0.25,
@@ -357,7 +379,8 @@ def run_sweep(out, runs: int = 40, duration: float = 10.0, samples: int = 2500, 
     horizon, execute, refine, steps
         Passed to :func:`moth.control.fly`.
     progress : bool
-        Show a tqdm bar (flights done / total, with ETA) on stderr.
+        Show progress on stderr (flights done / total, with ETA): a tqdm bar on a
+        terminal, plain lines otherwise (:func:`moth.progress.progress`).
     command : str, optional
         Command line recorded in the manifest (default ``sys.argv``).
     log : callable, optional
@@ -387,16 +410,14 @@ def run_sweep(out, runs: int = 40, duration: float = 10.0, samples: int = 2500, 
         raise ValueError(f"dask: expected 'local' or a scheduler address like tcp://host:8786, "
                          f"got {dask!r}")
     out = _prepare_out(out)
-    lock = open(out / ".sweep.lock", "w")  # noqa: SIM115 - held for the whole sweep
-    try:
-        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except OSError:
-        lock.close()
-        raise ValueError(f"output folder {out}: another sweep is running there") from None
+    lock = _acquire_lock(out / ".sweep.lock", out)
     try:
         return _sweep(out, groups, runs, duration, samples, workers, dask, seed, screen_steps,
                       horizon, execute, refine, steps, progress, command, log, t0, SOURCE_HASH)
     finally:
+        # Unlinked while still locked: a sweep that opened this file meanwhile finds it
+        # unlinked once it gets the lock and retries on a fresh one (_acquire_lock).
+        (out / ".sweep.lock").unlink(missing_ok=True)
         fcntl.flock(lock, fcntl.LOCK_UN)
         lock.close()
 
@@ -430,12 +451,9 @@ def _sweep(out, groups, runs, duration, samples, workers, dask, seed, screen_ste
 
     tasks = plan(groups, runs, seed, fly_kwargs)
     done, todo, rerun, failed = _existing(out, tasks, log)
-    bar = None
-    if progress:
-        from tqdm import tqdm
+    from moth.progress import progress as make_progress
 
-        bar = tqdm(total=len(tasks), initial=len(done), unit="flight", desc="sweep",
-                   dynamic_ncols=True, smoothing=0.05)
+    bar = make_progress(len(tasks), "sweep", unit="flight", initial=len(done), enabled=progress)
     flown = 0
     try:
         if todo:
@@ -453,11 +471,9 @@ def _sweep(out, groups, runs, duration, samples, workers, dask, seed, screen_ste
                     if not flight.complete:
                         log(f"moth sweep: {task.group} run {task.run} failed (all samples diverged "
                             f"at t = {flight.times[-1]:.3f} s); saved with complete = False")
-                    if bar is not None:
-                        bar.update(1)
+                    bar.update(1)
     finally:
-        if bar is not None:
-            bar.close()
+        bar.close()
         wall = time.perf_counter() - t0
         manifest["history"].append({"command": manifest["command"],
                                     "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
