@@ -1,10 +1,11 @@
 """Figures of one flight: the panels of the paper's Fig. A2.
 
-x; y with the goal; θ; φ; and the flexion β = φ − θ − π, all against time,
+x; y with the goal; θ; φ; and the flexion β = φ − θ − 180°, all against time,
 lengths in cm and angles in degrees. :func:`draw_panels` draws them on any
 column of five axes (the study report's Figs. A2/A3 put one flight per column);
 :func:`flight_panels` makes the figure of one flight. Both use matplotlib's
-object API only: no pyplot, no backend switch.
+object API only: no pyplot, no backend switch. Every line, the goals too, has
+a legend entry beside its panel (:mod:`moth.figstyle`).
 """
 
 from __future__ import annotations
@@ -13,22 +14,27 @@ import math
 
 import numpy as np
 
+from moth.figstyle import MIN_FONT_PT, legend_beside
 from moth.goal import y_goal
 
 __all__ = ["PANELS", "draw_panels", "flight_panels"]
 
-#: The Fig. A2 panels, top to bottom: (y-axis label, values from the states, reference line).
+#: The Fig. A2 panels, top to bottom: (y-axis label, values from the states, the moth's
+#: line label, goal: None, a constant, or a function of time [s], the goal's label).
 PANELS = (
-    ("x [cm]", lambda s: s[:, 0], 0.0),
-    ("y [cm]", lambda s: s[:, 1], None),
-    ("θ [deg]", lambda s: np.degrees(s[:, 2]), 90.0),
-    ("φ [deg]", lambda s: np.degrees(s[:, 3]), None),
-    ("φ − θ − π [deg]", lambda s: np.degrees(s[:, 3] - s[:, 2] - math.pi), None),
+    ("x [cm]", lambda s: s[:, 0], "moth x", 0.0, "goal x = 0"),
+    ("y [cm]", lambda s: s[:, 1], "moth y", y_goal, "goal y (eq. 2)"),
+    ("θ [deg]", lambda s: np.degrees(s[:, 2]), "θ (head-thorax)", 90.0, "goal θ = 90°"),
+    ("φ [deg]", lambda s: np.degrees(s[:, 3]), "φ (abdomen)", None, None),
+    ("φ − θ − 180° [deg]", lambda s: np.degrees(s[:, 3] - s[:, 2] - math.pi),
+     "flexion φ − θ − 180°", None, None),
 )
 
 
 def draw_panels(axes, flight, ylabels: bool = True, legend: bool = True, color: str = "k"):
     """Draw the Fig. A2 panels of one flight on a column of axes.
+
+    The goals (x = 0, y of eq. 2, θ = 90°) are drawn over the flown times only.
 
     Parameters
     ----------
@@ -38,7 +44,7 @@ def draw_panels(axes, flight, ylabels: bool = True, legend: bool = True, color: 
     ylabels : bool
         Label the y axes (units: cm, deg); the bottom x axis is always time [s].
     legend : bool
-        Add the moth/goal legend to the y panel.
+        Put a legend (every line of the panel) beside each panel.
     color : str
         Line colour of the flight.
     """
@@ -46,16 +52,16 @@ def draw_panels(axes, flight, ylabels: bool = True, legend: bool = True, color: 
         raise ValueError(f"axes: expected {len(PANELS)} axes (one per panel), got {len(axes)}")
     t, s = flight.times, flight.states
     tt = np.linspace(t[0], t[-1], max(400, 20 * len(t)))
-    for ax, (label, values, ref) in zip(axes, PANELS):
-        ax.plot(t, values(s), lw=0.9, color=color, label="moth")
-        if ref is not None:
-            ax.axhline(ref, color="0.5", ls="--", lw=0.8)
+    for ax, (label, values, name, goal, goal_name) in zip(axes, PANELS):
+        ax.plot(t, values(s), lw=0.9, color=color, label=name)
+        if goal is not None:
+            g = goal(tt) if callable(goal) else np.full_like(tt, goal)
+            ax.plot(tt, g, "--", color="C3", lw=0.9, label=goal_name)
         if ylabels:
             ax.set_ylabel(label)
         ax.grid(alpha=0.3)
-    axes[1].plot(tt, y_goal(tt), "--", color="C3", lw=0.9, label="goal (eq. 2)")
-    if legend:
-        axes[1].legend(loc="upper right", fontsize=8)
+        if legend:
+            legend_beside(ax)
     axes[-1].set_xlabel("time [s]")
 
 
@@ -67,7 +73,8 @@ def flight_panels(flight, path=None, title=None):
     flight : moth.flight.Flight
     path : path, optional
     title : str, optional
-        Default: group, seed, mean tracking error and median cost of transport.
+        Default: group, seed, flight time [s], the mean tracking error [body
+        lengths] and the mean cost of transport (dimensionless).
 
     Returns
     -------
@@ -75,13 +82,15 @@ def flight_panels(flight, path=None, title=None):
     """
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(7, 9), layout="constrained")
+    fig = Figure(figsize=(8, 9), layout="constrained")
     axes = fig.subplots(len(PANELS), 1, sharex=True)
     draw_panels(axes, flight, color="C0")
     summ = flight.summary()
-    fig.suptitle(title or f"{flight.params.group}, seed {flight.seed}: tracking error "
-                 f"{summ['tracking_error_mean']:.3g} (mean), CoT {summ['cost_of_transport_median']:.3g} "
-                 "(median)", fontsize=9)
+    t = flight.times
+    fig.suptitle(title or f"{flight.params.group}, seed {flight.seed}, {t[-1] - t[0]:.3g} s: "
+                 f"mean tracking error {summ['tracking_error_mean']:.3g} body lengths, "
+                 f"mean cost of transport {summ['cost_of_transport_mean']:.3g} (dimensionless)",
+                 fontsize=MIN_FONT_PT + 1)
     if path is not None:
         fig.savefig(path, dpi=120)
     return fig

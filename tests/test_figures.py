@@ -35,7 +35,7 @@ def test_flight_panels_are_in_degrees():
     fig = flight_panels(f)
     labels = [ax.get_ylabel() for ax in fig.axes]
     assert labels == [p[0] for p in PANELS]
-    assert labels[2:] == ["θ [deg]", "φ [deg]", "φ − θ − π [deg]"]
+    assert labels[2:] == ["θ [deg]", "φ [deg]", "φ − θ − 180° [deg]"]
     np.testing.assert_allclose(fig.axes[2].lines[0].get_ydata(), np.degrees(f.states[:, 2]))
     flex = np.degrees(f.states[:, 3] - f.states[:, 2] - math.pi)
     np.testing.assert_allclose(fig.axes[4].lines[0].get_ydata(), flex)

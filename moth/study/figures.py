@@ -2,6 +2,9 @@
 
 Both functions write a PNG and return its path. They use matplotlib's object API
 (:class:`matplotlib.figure.Figure`): no pyplot, no backend switch.
+Conventions (:mod:`moth.figstyle`): angles in degrees, tracking error in body
+lengths, cost of transport dimensionless, plain tick labels, a log axis where the
+values spread over more than a decade, no empty panels.
 """
 
 from __future__ import annotations
@@ -10,49 +13,80 @@ import pathlib
 
 import numpy as np
 
+from moth.figstyle import MIN_FONT_PT, plain_ticks
 from moth.model import ABDOMENS, GROUPS, TREATMENTS
+
+#: A metric is drawn on a log axis when its largest positive value exceeds the smallest this much.
+LOG_SPREAD = 10.0
 
 __all__ = ["fig3", "timeseries"]
 
 
-def _boxes(ax, df, value, letters, log, title, ylabel):
+def spread_needs_log(values) -> bool:
+    """True if the positive finite ``values`` spread over more than :data:`LOG_SPREAD` (a decade).
+
+    >>> spread_needs_log([0.02, 0.05, 3.0]), spread_needs_log([1.0, 2.0, 9.0])
+    (True, False)
+    """
+    v = np.asarray(values, float)
+    v = v[np.isfinite(v) & (v > 0)]
+    return bool(v.size) and float(v.max()) > LOG_SPREAD * float(v.min())
+
+
+def _boxes(ax, df, value, letters, title, ylabel):
     from matplotlib.transforms import blended_transform_factory
 
-    xs, data, labels = [], [], []
-    for i, g in enumerate(GROUPS):
-        x = np.asarray(df.loc[df["group"] == g, value], float)
-        x = x[np.isfinite(x) & ((x > 0) if log else True)]
-        pos = i + (1 if i >= len(TREATMENTS) else 0)  # a gap between the abdomen sizes
-        xs.append(pos)
-        data.append(x)
-        labels.append(g.split("-")[0])
+    log = spread_needs_log(df[value]) if len(df) else False
+    # only the groups of the study (no empty slots), the abdomen sizes side by side with a gap
+    blocks = [[g for g in GROUPS if g.endswith(ab) and (df["group"] == g).any()]
+              for ab in ABDOMENS]
+    blocks = [(ab, b) for ab, b in zip(ABDOMENS, blocks) if b]
+    xs, data, labels, groups, centres = [], [], [], [], []
+    pos = 0
+    for ab, block in blocks:
+        start = pos
+        for g in block:
+            x = np.asarray(df.loc[df["group"] == g, value], float)
+            xs.append(pos)
+            data.append(x[np.isfinite(x) & ((x > 0) if log else True)])
+            labels.append(g.split("-")[0])
+            groups.append(g)
+            pos += 1
+        centres.append((ab, (start + pos - 1) / 2, start))
+        pos += 1
     nonempty = [k for k, d in enumerate(data) if d.size]
     if nonempty:
         ax.boxplot([data[k] for k in nonempty], positions=[xs[k] for k in nonempty], widths=0.6,
                    showfliers=False, medianprops={"color": "k"})
     rng = np.random.default_rng(0)
-    for pos, d in zip(xs, data):
-        ax.plot(pos + rng.uniform(-0.15, 0.15, d.size), d, ".", color="C0", alpha=0.6, ms=4)
+    for x0, d in zip(xs, data):
+        ax.plot(x0 + rng.uniform(-0.15, 0.15, d.size), d, ".", color="C0", alpha=0.6, ms=4)
     if log:
         ax.set_yscale("log")
+        ylabel += ", log scale"
     tr = blended_transform_factory(ax.transData, ax.transAxes)
-    for pos, g, d in zip(xs, GROUPS, data):
-        ax.text(pos, 1.01, letters.get(g, "") if d.size else "n/a", transform=tr, ha="center",
-                va="bottom", fontsize=9)
-    half = len(TREATMENTS)
-    ax.axvline(half, color="0.8", lw=0.8)
-    for j, ab in enumerate(ABDOMENS):
-        ax.text(np.mean(xs[j * half:(j + 1) * half]), -0.13, f"{ab} abdomen", transform=tr,
-                ha="center", va="top")
-    ax.set_xticks(xs, labels)
-    ax.set_xlim(min(xs) - 0.7, max(xs) + 0.7)
+    for x0, g, d in zip(xs, groups, data):
+        ax.text(x0, 1.01, letters.get(g, "") if d.size else "n/a", transform=tr, ha="center",
+                va="bottom", fontsize=MIN_FONT_PT + 1)
+    for k, (ab, centre, start) in enumerate(centres):
+        if k:
+            ax.axvline(start - 1, color="0.8", lw=0.8)
+        ax.text(centre, -0.13, f"{ab} abdomen", transform=tr, ha="center", va="top")
+    if xs:
+        ax.set_xticks(xs, labels)
+        ax.set_xlim(min(xs) - 0.7, max(xs) + 0.7)
     ax.set_ylabel(ylabel)
+    plain_ticks(ax, "y")
     ax.set_title(title, pad=16, loc="left")
+    return log
 
 
 def fig3(df, letters_te: dict, letters_cot: dict, path,
          te="tracking_error_mean", cot="cost_of_transport_mean") -> pathlib.Path:
     """Fig. 3: (a) tracking error, (b) cost of transport, one box per group with letters.
+
+    Each panel is on a log axis when its values spread over more than a decade
+    (:func:`spread_needs_log`); tick labels are plain numbers.
 
     Parameters
     ----------
@@ -65,45 +99,55 @@ def fig3(df, letters_te: dict, letters_cot: dict, path,
 
     fig = Figure(figsize=(11, 4.2), layout="constrained")
     axes = fig.subplots(1, 2)
-    _boxes(axes[0], df, te, letters_te, False, "(a) non-dimensional tracking error",
-           "tracking error per flight (1)")
-    _boxes(axes[1], df, cot, letters_cot, True, "(b) cost of transport",
-           "cost of transport per flight (1)")
+    which = "mean" if te.endswith("_mean") else "median" if te.endswith("_median") else te
+    _boxes(axes[0], df, te, letters_te, f"(a) tracking error ({which} per flight)",
+           "tracking error [body lengths]")
+    which = "mean" if cot.endswith("_mean") else "median" if cot.endswith("_median") else cot
+    _boxes(axes[1], df, cot, letters_cot, f"(b) cost of transport ({which} per flight)",
+           "cost of transport (dimensionless)")
     path = pathlib.Path(path)
     fig.savefig(path, dpi=120)
     return path
 
 
-def timeseries(flights: dict, abdomen: str, path, title: str = "") -> pathlib.Path:
-    """Fig. A2/A3-style panels (:func:`moth.plots.draw_panels`), one column per treatment.
+def timeseries(flights: dict, abdomen: str, path, title: str = "") -> pathlib.Path | None:
+    """Fig. A2/A3-style panels (:func:`moth.plots.draw_panels`), one column per treatment flown.
+
+    Only treatments with a flight get a column (no empty panels); angles in
+    degrees, lengths in cm, the goals drawn over the flown times and in the legend
+    beside the last column.
 
     Parameters
     ----------
-    flights : dict treatment → moth.flight.Flight (missing treatments are left blank).
+    flights : dict treatment → moth.flight.Flight (treatments without a flight get no column).
     abdomen : "regular" or "reduced" (for the title).
     path : where to write the PNG.
+
+    Returns
+    -------
+    pathlib.Path or None
+        None, and no file (a stale one is removed), when ``flights`` is empty.
     """
     from matplotlib.figure import Figure
 
     from moth.plots import PANELS, draw_panels
 
-    fig = Figure(figsize=(12, 9))
-    axes = fig.subplots(len(PANELS), len(TREATMENTS), sharex="col", squeeze=False)
-    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.06, top=0.92, wspace=0.35, hspace=0.15)
-    for j, tr in enumerate(TREATMENTS):
-        f = flights.get(tr)
-        axes[0, j].set_title(f"{tr}-{abdomen}" + ("" if f is None else f"  (seed …{str(f.seed)[-4:]})"),
-                             fontsize=10)
-        if f is None:
-            for i, (label, _, _) in enumerate(PANELS):
-                axes[i, j].text(0.5, 0.5, "no flight", transform=axes[i, j].transAxes,
-                                ha="center", color="0.5")
-                if j == 0:
-                    axes[i, j].set_ylabel(label)
-            axes[-1, j].set_xlabel("time [s]")
-            continue
-        draw_panels(axes[:, j], f, ylabels=j == 0, legend=j == 0)
-    fig.suptitle(title or f"{abdomen} abdomen: the flight with the median tracking error per group")
     path = pathlib.Path(path)
+    present = [tr for tr in TREATMENTS if flights.get(tr) is not None]
+    if not present:
+        path.unlink(missing_ok=True)
+        return None
+    ncol = len(present)
+    width = 2.6 * ncol + 2.6
+    fig = Figure(figsize=(width, 9))
+    axes = fig.subplots(len(PANELS), ncol, sharex="col", squeeze=False)
+    fig.subplots_adjust(left=0.9 / width, right=1 - 1.9 / width, bottom=0.06, top=0.92,
+                        wspace=0.45, hspace=0.15)
+    for j, tr in enumerate(present):
+        f = flights[tr]
+        axes[0, j].set_title(f"{tr}-{abdomen}  (seed …{str(f.seed)[-4:]})",
+                             fontsize=MIN_FONT_PT + 2)
+        draw_panels(axes[:, j], f, ylabels=j == 0, legend=j == ncol - 1)
+    fig.suptitle(title or f"{abdomen} abdomen: the flight with the median tracking error per group")
     fig.savefig(path, dpi=110)
     return path

@@ -397,9 +397,11 @@ def write_report(study_dir, alpha: float = 0.05) -> pathlib.Path:
            "underactuated flights (Fig. 3 caption)."), ""]
 
     md += ["## Figures", "", "![Fig. 3](fig3.png)", "",
-           ("Fig. 3 (this study): per-flight mean tracking error (a) and cost of transport (b, log "
-           "scale), regular abdomen left, reduced right; letters above each box."), "",
-           "![Fig. A2](figA2_regular.png)", "", "![Fig. A3](figA3_reduced.png)", "",
+           ("Fig. 3 (this study): per-flight mean tracking error (a) and cost of transport (b; "
+           "a log axis where the values spread over more than a decade), regular abdomen left, "
+           "reduced right; letters above each box."), "",
+           *[f"![Fig. {n}]({figs[ab].name})\n" for ab, n in zip(ABDOMENS, ("A2", "A3"))
+             if figs[ab] is not None],
            "Figs. A2/A3 (this study): per group the flight with the median mean tracking error "
            "(" + ", ".join(f"{g} run {r}" for g, (_, r) in reps.items()) + ").", ""]
 
