@@ -17,11 +17,20 @@ MIN_FONT_PT = 8
 def _plain(value, _pos=None) -> str:
     if value == 0:
         return "0"
-    return f"{value:.3g}" if 1e-3 <= abs(value) < 1e5 else f"{value:.0e}"
+    a = abs(value)
+    text = (f"{value:.3g}" if 1e-3 <= a < 1e3 else f"{value:,.0f}" if 1e3 <= a < 1e7
+            else f"{value:.0e}".replace("e-0", "e-").replace("e+0", "e"))
+    return text.replace("-", "\u2212")
 
 
 def plain_ticks(ax, axis: str = "y") -> None:
     """Label the ticks of ``axis`` ("x", "y" or "both") as plain numbers (log axes included).
+
+    Plain decimals from 0.001 to 1000, thousands separators up to 10⁷, otherwise
+    "1e−4" (never "10⁻⁴" or "2.4×10¹").
+
+    >>> [_plain(v) for v in (0.05, 24.0, 1e5, -1e5, 1e-4, 1e8)]
+    ['0.05', '24', '100,000', '−100,000', '1e−4', '1e8']
 
     On a log axis spanning less than about two decades the minor ticks at 2 and 5
     (and 3) times a power of ten are labelled too, so the axis has several labels.

@@ -45,12 +45,11 @@ def main(argv: list[str] | None = None) -> int:
             if not args.no_figures:
                 lm = modal.linear_model(p, thrust=thrust)
                 rep["figures"] = [str(x) for x in write_figures(lm, out, prefix=f"{tag}-")]
-            f = ", ".join(f"{x:.3f}" for x in rep["frequencies_hz"])
-            summary.append(f"{tag:<16} lowest nonzero {rep['lowest_nonzero_hz']:+.3f} Hz "
-                           f"({rep['lowest_nonzero_kind']}); all [{f}] Hz; paper "
-                           f"{rep['paper_hz']} Hz")
+            f = ", ".join(rep["frequencies_text"])
+            summary.append(f"{tag:<16} lowest nonzero {rep['lowest_nonzero_text']}; "
+                           f"all: {f}; paper {rep['paper_hz']} Hz")
     (out / "modes.json").write_text(json.dumps(reports, indent=1, allow_nan=False))
-    text = "\n".join(summary) + "\n(signed Hz: negative = unstable, omega^2 < 0)\n"
+    text = "\n".join(summary) + "\n(an unstable mode, omega^2 < 0, is written as an imaginary frequency)\n"
     (out / "modes-summary.txt").write_text(text)
     print(text, end="")
     print(f"wrote the modal report to {out}")

@@ -279,3 +279,57 @@ def test_cli_plot(cli_main, tmp_path, capsys):
     for name in ("modes.png", "poles.png", "bode.png"):
         path = tmp_path / name
         assert path.exists() and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_one_notation_for_unstable_modes_in_text_json_and_figures(cli_main, capsys, tmp_path):
+    assert modal.format_frequency(-2.2897, "unstable") == "2.290i Hz (unstable)"
+    assert cli_main(["modes", "--abdomen", "reduced", "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["lowest_nonzero_text"] == "2.290i Hz (unstable)"
+    assert rep["frequencies_text"][0] == "2.290i Hz (unstable)"
+    assert rep["frequencies_hz"][0] == pytest.approx(-2.29, abs=5e-3)  # numbers stay signed
+    assert cli_main(["modes", "--abdomen", "reduced"]) == 0
+    text = capsys.readouterr().out
+    assert "lowest nonzero undamped frequency 2.290i Hz (unstable)" in text
+    assert "-2.290" not in text and "(unstable) Hz" not in text
+    from moth.modal.figures import plot_modes
+
+    fig = plot_modes(modal.linear_model(params("fa", "reduced")))
+    assert fig.axes[0].get_title() == "mode 0: 2.290i Hz (unstable)"
+
+
+@pytest.mark.parametrize("value,theta", [("45deg", math.pi / 4), ("45°", math.pi / 4),
+                                         ("0.5rad", 0.5), ("-1e1deg", -math.pi / 18)])
+def test_cli_angles_take_a_unit(cli_main, capsys, value, theta):
+    assert cli_main(["modes", f"--theta={value}", "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["operating_point"]["theta"] == pytest.approx(theta, rel=1e-12)
+
+
+@pytest.mark.parametrize("value", ["45", "0.785", "45 degrees", "pi/4"])
+def test_cli_bare_angle_refused_with_a_hint(cli_main, capsys, value):
+    assert cli_main(["modes", "--phi", value]) == 2
+    err = capsys.readouterr().err
+    assert "--phi" in err and "add a unit" in err and "45deg" in err
+
+
+@pytest.mark.parametrize("abdomen", ["regular", "reduced"])
+@pytest.mark.parametrize("thrust", [False, True])
+@pytest.mark.parametrize("pair", [("tau_abdo", "theta"), ("F", "y"), ("tau_abdo", "beta")])
+def test_bode_phase_starts_in_one_interval(abdomen, thrust, pair):
+    b = modal.bode(modal.linear_model(params("fa", abdomen), thrust=thrust), *pair)
+    assert -math.pi <= b.phase[0] < math.pi
+    assert np.all(np.abs(np.diff(b.phase)) <= math.pi)  # unwrapped
+
+
+def test_pole_map_all_real_keeps_a_y_range_and_merges_coincident_labels():
+    from moth.modal.figures import plot_poles
+
+    fig = plot_poles(modal.damped_modes(modal.linear_model(params("fa", "reduced"))))
+    ax = fig.axes[0]
+    assert ax.get_ylim() == (-1.0, 1.0)
+    labels = ax.get_legend_handles_labels()[1]
+    assert labels[0] == "1: s = 0 1/s (rigid/neutral) ×4"       # four poles at 0, one label
+    assert sum("(unstable)" in x for x in labels) == 1
+    numbers = [t.get_text() for t in ax.texts]
+    assert numbers == [str(k) for k in range(1, len(labels) + 1)]

@@ -5,7 +5,10 @@ solves the undamped eigenproblem K v = ω² M v and prints the project's lowest
 nonzero undamped frequency next to the paper's 1.99 Hz, with the damped poles,
 the matrices, every assumption and a sensitivity table (κ, abdomen size,
 inertia formula, hover thrust). Frequencies are signed: a negative value is
-an unstable mode (ω² < 0), printed as "…i (unstable)".
+an unstable mode (ω² < 0), printed as "2.290i Hz (unstable)".
+
+Angles take an explicit unit: ``--theta 45deg`` (or ``45°``) or ``--theta 0.785rad``;
+a bare number is refused.
 
 The recipe and why it is read this way: docs/decisions.md §D10 (inertia §D2,
 drag §D3).
@@ -14,16 +17,43 @@ drag §D3).
 from __future__ import annotations
 
 import math
+import re
 
 NAME = "modes"
 HELP = "modal analysis: undamped frequencies at the paper's pose vs the paper's 1.99 Hz (§D10)"
 
 
+_ANGLE = re.compile(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(deg|°|rad)\s*")
+
+
+def parse_angle(name: str, text) -> float:
+    """An angle with its unit, "45deg", "45°" or "0.785rad", in rad.
+
+    >>> parse_angle("theta", "45deg") == math.pi / 4, parse_angle("phi", "-0.5rad")
+    (True, -0.5)
+
+    Raises
+    ------
+    ValueError
+        No unit or not a number; the message says to add a unit.
+    """
+    if isinstance(text, (int, float)):
+        return float(text)  # a default, already in rad
+    m = _ANGLE.fullmatch(str(text))
+    if not m:
+        raise ValueError(f"--{name}: expected an angle with a unit, e.g. --{name} 45deg or "
+                         f"--{name} 0.785rad; got {text!r} (add a unit: deg or rad)")
+    value = float(m.group(1))
+    return math.radians(value) if m.group(2) in ("deg", "°") else value
+
+
 def add_arguments(parser) -> None:
-    parser.add_argument("--theta", type=float, default=math.pi / 4,
-                        help="head-thorax angle from +x [rad] (default pi/4)")
-    parser.add_argument("--phi", type=float, default=5 * math.pi / 4,
-                        help="abdomen angle from +x [rad] (default 5pi/4)")
+    parser.add_argument("--theta", default=math.pi / 4, metavar="ANGLE",
+                        help="head-thorax angle from +x with a unit, e.g. 45deg or 0.785rad "
+                             "(default 45deg)")
+    parser.add_argument("--phi", default=5 * math.pi / 4, metavar="ANGLE",
+                        help="abdomen angle from +x with a unit, e.g. 225deg or 3.927rad "
+                             "(default 225deg)")
     parser.add_argument("--treatment", default="fa", help="fa, fs, ua or us (default fa)")
     parser.add_argument("--abdomen", default="regular", help="regular or reduced (default regular)")
     parser.add_argument("--inertia", default="spheroid",
@@ -47,11 +77,12 @@ def run(args) -> int:
     from moth.modal.text import format_report
     from moth.model import params
 
+    theta, phi = parse_angle("theta", args.theta), parse_angle("phi", args.phi)
     p = params(args.treatment, args.abdomen, inertia_formula=args.inertia)
     k_conv = "consistent" if args.consistent_k else "partial"
-    rep = modal.report(p, args.theta, args.phi, thrust=args.thrust, k_convention=k_conv)
+    rep = modal.report(p, theta, phi, thrust=args.thrust, k_convention=k_conv)
     if args.plot:
-        lm = modal.linear_model(p, args.theta, args.phi, args.thrust, k_conv)
+        lm = modal.linear_model(p, theta, phi, args.thrust, k_conv)
         paths = write_figures(lm, args.plot)
         rep["figures"] = [str(x) for x in paths]
     if args.json:

@@ -84,6 +84,7 @@ __all__ = [
     "UndampedModes",
     "bode",
     "damped_modes",
+    "format_frequency",
     "linear_model",
     "modes_of",
     "operating_point",
@@ -384,6 +385,28 @@ class UndampedModes:
         return float(min(f)) if f else None
 
 
+def format_frequency(f_hz, kind) -> str:
+    """The project's one notation for a modal frequency, with its unit.
+
+    An unstable mode (ω² < 0, signed frequency −√|ω²|/2π) is written as an
+    imaginary frequency, the same in the text report, the JSON report and the figures.
+
+    >>> format_frequency(-2.2897, "unstable"), format_frequency(2.6823, "oscillatory")
+    ('2.290i Hz (unstable)', '2.682 Hz')
+    >>> format_frequency(0.0, "rigid"), format_frequency(None, None)
+    ('0 Hz (rigid)', '-')
+    """
+    if f_hz is None:
+        return "-"
+    if kind == "unstable":
+        return f"{abs(f_hz):.3f}i Hz (unstable)"
+    if kind == "rigid":
+        return "0 Hz (rigid)"
+    if kind == "complex":
+        return f"{f_hz:.3f} Hz (complex ω²)"
+    return f"{f_hz:.3f} Hz"
+
+
 def modes_of(M, K, rigid_tol: float = RIGID_TOL, imag_tol: float = IMAG_TOL,
              names: tuple = STATE_NAMES[:4]) -> UndampedModes:
     """Undamped modes of any pair (M, K): scipy.linalg.eig(K, M), classified.
@@ -577,7 +600,8 @@ class BodeResult:
     magnitude : ndarray, shape (n,)
         |G(jω)| [output unit / input unit], e.g. rad/(dyn·cm) for τ_abdo → θ.
     phase : ndarray, shape (n,)
-        Phase [rad], unwrapped.
+        Phase [rad], unwrapped along ω, shifted by a multiple of 2π so that the
+        phase at the lowest frequency lies in [−π, π) (the same rule for every pair).
 
     The figure is :func:`moth.modal.figures.plot_bode`.
     """
@@ -634,7 +658,15 @@ def bode(lm: LinearModel, input: str = "tau_abdo", output: str = "theta",
     G = np.asarray(resp.complex).reshape(-1)
     mag = np.abs(G)
     phase = np.unwrap(np.angle(G))
+    # one convention for every pair: the lowest frequency's phase in [−π, π) (so a double
+    # integrator starts at −180°, never at +180° by the sign of a rounding error)
+    phase -= 2 * math.pi * math.floor((phase[0] + math.pi) / (2 * math.pi) + 1e-9)
     return BodeResult(input=input, output=output, omega=omega, magnitude=mag, phase=phase)
+
+
+def _lowest_text(modes) -> str:
+    i = modes.lowest_nonzero
+    return "-" if i is None else format_frequency(float(modes.frequencies_hz[i]), modes.kinds[i])
 
 
 # -- sensitivity ------------------------------------------------------------------
@@ -649,6 +681,7 @@ def _row(label, p, lm, modes, **extra):
         "lowest_nonzero_hz": modes.lowest_nonzero_hz,
         "lowest_nonzero_kind": (None if modes.lowest_nonzero is None
                                 else modes.kinds[modes.lowest_nonzero]),
+        "lowest_nonzero_text": _lowest_text(modes),
     }
 
 
@@ -685,7 +718,8 @@ def sensitivity(params: Params | None = None, theta: float = PAPER_POSE[0],
         One row each: ``variant``, ``abdomen``, ``abdomen_scale``, ``m2`` [g],
         ``inertia_formula``, ``I1``, ``I2`` [g·cm²], ``kappa`` [dyn·cm/rad],
         ``kappa_factor``, ``thrust``, ``frequencies_hz`` (signed, ascending),
-        ``kinds``, ``lowest_nonzero_hz`` (signed), ``lowest_nonzero_kind``.
+        ``kinds``, ``lowest_nonzero_hz`` (signed), ``lowest_nonzero_kind``,
+        ``lowest_nonzero_text`` (:func:`format_frequency`).
     """
     base = _check_params(params)
     _finite("theta", theta)
@@ -782,7 +816,8 @@ def report(params: Params | None = None, theta: float = PAPER_POSE[0],
     dict
         ``frequencies_hz`` (4, signed, ascending in ω²), ``kinds``, ``omega2``
         [rad²/s²], ``lowest_nonzero_hz`` (signed), ``lowest_nonzero_kind``,
-        ``lowest_oscillatory_hz``, ``paper_hz`` (1.99), ``mode_shapes`` (columns,
+        ``lowest_nonzero_text`` and ``frequencies_text`` (:func:`format_frequency`:
+        "2.290i Hz (unstable)"), ``lowest_oscillatory_hz``, ``paper_hz`` (1.99), ``mode_shapes`` (columns,
         mass-normalised), ``rigid_tol``, ``defective``, ``generalized``, ``M``, ``C``, ``K``, ``B``,
         ``K_inertial`` (4×4 nested lists), ``params`` (m1, m2, I1, I2, L1, L2, L3,
         kappa, eta, g, treatment, abdomen, inertia_formula), ``operating_point``,
@@ -802,6 +837,9 @@ def report(params: Params | None = None, theta: float = PAPER_POSE[0],
         "lowest_nonzero_hz": modes.lowest_nonzero_hz,
         "lowest_nonzero_kind": (None if modes.lowest_nonzero is None
                                 else modes.kinds[modes.lowest_nonzero]),
+        "lowest_nonzero_text": _lowest_text(modes),
+        "frequencies_text": [format_frequency(f, k) for f, k in zip(modes.frequencies_hz,
+                                                                     modes.kinds)],
         "lowest_oscillatory_hz": modes.lowest_oscillatory_hz,
         "mode_shapes": modes.shapes.real if np.isrealobj(modes.shapes) else
         [[[c.real, c.imag] for c in r] for r in modes.shapes],
