@@ -226,7 +226,7 @@ def test_lock_removed_when_done_and_refuses_a_second_sweep(serial, tmp_path):
 
     out, _ = serial
     assert not (out / ".sweep.lock").exists()
-    held = open(tmp_path / ".sweep.lock", "a")  # another sweep holds the lock
+    held = open(tmp_path / ".sweep.lock", "a")  # noqa: SIM115 - another sweep holds the lock
     fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
     try:
         with pytest.raises(ValueError, match="another sweep is running there"):

@@ -17,34 +17,9 @@ drag §D3).
 from __future__ import annotations
 
 import math
-import re
 
 NAME = "modes"
 HELP = "modal analysis: undamped frequencies at the paper's pose vs the paper's 1.99 Hz (§D10)"
-
-
-_ANGLE = re.compile(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(deg|°|rad)\s*")
-
-
-def parse_angle(name: str, text) -> float:
-    """An angle with its unit, "45deg", "45°" or "0.785rad", in rad.
-
-    >>> parse_angle("theta", "45deg") == math.pi / 4, parse_angle("phi", "-0.5rad")
-    (True, -0.5)
-
-    Raises
-    ------
-    ValueError
-        No unit or not a number; the message says to add a unit.
-    """
-    if isinstance(text, (int, float)):
-        return float(text)  # a default, already in rad
-    m = _ANGLE.fullmatch(str(text))
-    if not m:
-        raise ValueError(f"--{name}: expected an angle with a unit, e.g. --{name} 45deg or "
-                         f"--{name} 0.785rad; got {text!r} (add a unit: deg or rad)")
-    value = float(m.group(1))
-    return math.radians(value) if m.group(2) in ("deg", "°") else value
 
 
 def add_arguments(parser) -> None:
@@ -76,6 +51,7 @@ def run(args) -> int:
     from moth.modal.figures import write_figures
     from moth.modal.text import format_report
     from moth.model import params
+    from moth.units import parse_angle
 
     theta, phi = parse_angle("theta", args.theta), parse_angle("phi", args.phi)
     p = params(args.treatment, args.abdomen, inertia_formula=args.inertia)

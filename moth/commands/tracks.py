@@ -30,6 +30,9 @@ def add_arguments(parser) -> None:
                         help="points below this likelihood are missing (default: 0.9)")
     parser.add_argument("--fps", type=float, default=100.0, help="frames/s (default: 100)")
     parser.add_argument("--scale", type=float, default=None, help="length per pixel, e.g. mm/px")
+    parser.add_argument("--length-unit", default=None,
+                        help="unit of --scale's length, for the figures (default mm with --scale, "
+                             "else px)")
     parser.add_argument("--window", type=int, default=40,
                         help="tortuosity/spectrum window, frames (default: 40; "
                              "docs/decisions.md §D12)")
@@ -42,7 +45,7 @@ def run(args) -> int:
 
     res = compare_tracks(args.source, bodypart=args.bodypart, individual=args.individual,
                          likelihood=args.likelihood, fps=args.fps, scale=args.scale,
-                         window=args.window)
+                         window=args.window, length_unit=args.length_unit)
     out = Path(args.out)
     write_outputs(res, out)
     print(f"{len(res.table)} tracks in {len(res.groups)} group(s); metrics -> {out / 'metrics.csv'}")

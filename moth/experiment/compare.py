@@ -135,17 +135,20 @@ class TrackComparison:
     groups : list of str — the treatments, sorted.
     tests : DataFrame or None — :func:`rank_sum_tests` when there are exactly two groups.
     tracks : list of (Track, str) — each track with its treatment (for the figures).
+    length_unit : str — unit of the positions: "px", or the unit of ``scale`` per pixel.
     """
 
     table: object
     groups: list
     tests: object
     tracks: list
+    length_unit: str = "px"
 
 
 def compare_tracks(source, bodypart: str = "head", individual: str | None = None,
                    likelihood: float = 0.9, fps: float = 100.0, scale: float | None = None,
-                   window: int = TORTUOSITY_WINDOW) -> TrackComparison:
+                   window: int = TORTUOSITY_WINDOW, length_unit: str | None = None
+                   ) -> TrackComparison:
     """Path metrics of every track of a folder or manifest, and the two-group tests.
 
     Parameters
@@ -162,6 +165,9 @@ def compare_tracks(source, bodypart: str = "head", individual: str | None = None
         Length per pixel, e.g. mm/px (a manifest's ``scale`` column overrides it).
     window : int
         Tortuosity and spectrum window [frames].
+    length_unit : str, optional
+        Unit of the scaled positions, for the figures (default "mm" when any
+        track has a scale, else "px").
 
     Returns
     -------
@@ -171,11 +177,12 @@ def compare_tracks(source, bodypart: str = "head", individual: str | None = None
 
     from moth.experiment.tracks import load_dlc
 
-    rows, tracks = [], []
+    rows, tracks, scales = [], [], []
     for e in find_tracks(source):
         f, s = e.get("fps"), e.get("scale")  # manifest columns override the arguments
         f = fps if f is None or pd.isna(f) else float(f)
         s = scale if s is None or pd.isna(s) else float(s)
+        scales.append(s)
         tr = load_dlc(e["file"], bodypart=bodypart, likelihood=likelihood, fps=f, scale=s,
                       individual=individual)
         rows.append({"file": str(e["file"]), "treatment": e["treatment"], "fps": f,
@@ -184,11 +191,34 @@ def compare_tracks(source, bodypart: str = "head", individual: str | None = None
     table = pd.DataFrame(rows)
     groups = sorted(table["treatment"].unique())
     tests = rank_sum_tests(table, groups) if len(groups) == 2 else None
-    return TrackComparison(table=table, groups=groups, tests=tests, tracks=tracks)
+    if length_unit is None:
+        length_unit = "mm" if any(sc is not None for sc in scales) else "px"
+    return TrackComparison(table=table, groups=groups, tests=tests, tracks=tracks,
+                           length_unit=length_unit)
+
+
+def metric_units(length_unit: str = "px") -> dict:
+    """Axis label of each metric in :data:`METRICS`, with its unit (``length_unit`` for lengths).
+
+    >>> metric_units("mm")["rms_velocity"]
+    'RMS velocity [mm/s]'
+    """
+    L = length_unit
+    return {"rms_velocity": f"RMS velocity [{L}/s]",
+            "rms_acceleration": f"RMS acceleration [{L}/s²]",
+            "tortuosity": "tortuosity (dimensionless)",
+            "box_dimension": "box dimension (dimensionless)",
+            "spectral_slope": "spectral slope (dimensionless, log–log)",
+            "spectral_intercept": f"spectral intercept [log10 {L}²/Hz]",
+            "duration": "duration [s]"}
 
 
 def figures(result: TrackComparison):
     """The tracks per group and the metric boxes per group.
+
+    Positions are in :attr:`TrackComparison.length_unit` (image coordinates: y
+    grows downwards); every metric panel says its unit. One legend entry per
+    track (its file name) while a group has at most 12 tracks.
 
     Returns
     -------
@@ -197,28 +227,43 @@ def figures(result: TrackComparison):
     """
     from matplotlib.figure import Figure
 
-    groups, table = result.groups, result.table
-    fig_tracks = Figure(figsize=(4 * len(groups), 4), layout="constrained")
+    from moth.figstyle import MIN_FONT_PT, legend_beside, plain_ticks
+
+    groups, table, L = result.groups, result.table, result.length_unit
+    fig_tracks = Figure(figsize=(5.2 * len(groups), 4), layout="constrained")
     axes = fig_tracks.subplots(1, len(groups), squeeze=False)[0]
     for ax, g in zip(axes, groups):
-        for tr, grp in result.tracks:
-            if grp == g:
-                ax.plot(tr.xy[:, 0], tr.xy[:, 1], lw=0.8)
-        ax.set_title(g)
+        mine = [tr for tr, grp in result.tracks if grp == g]
+        for tr in mine:
+            name = tr.source.stem if tr.source is not None else "track"
+            ax.plot(tr.xy[:, 0], tr.xy[:, 1], lw=0.8, label=name)
+        ax.set_title(f"{g} ({len(mine)} tracks, {mine[0].bodypart if mine else ''})",
+                     fontsize=MIN_FONT_PT + 2)
         ax.set_aspect("equal", adjustable="datalim")
         ax.invert_yaxis()  # image coordinates
-        ax.set_xlabel("x")
-        ax.set_ylabel("y")
+        ax.set_xlabel(f"x [{L}]")
+        ax.set_ylabel(f"y [{L}] (image, downwards)")
+        plain_ticks(ax, "both")
+        if 0 < len(mine) <= 12:
+            legend_beside(ax)
 
-    fig_metrics = Figure(figsize=(2.2 * len(METRICS), 3), layout="constrained")
-    axes = fig_metrics.subplots(1, len(METRICS))
+    labels = metric_units(L)
+    ncol = min(4, len(METRICS))
+    nrow = -(-len(METRICS) // ncol)
+    fig_metrics = Figure(figsize=(3.0 * ncol, 3.0 * nrow), layout="constrained")
+    axes = fig_metrics.subplots(nrow, ncol, squeeze=False).ravel()
     for ax, m in zip(axes, METRICS):
         data = [table.loc[table["treatment"] == g, m].dropna().to_numpy(float) for g in groups]
         ax.boxplot(data, showfliers=False)
         for i, d in enumerate(data, start=1):
             ax.plot([i] * len(d), d, "k.", alpha=0.6)
         ax.set_xticks(range(1, len(groups) + 1), groups, rotation=30)
-        ax.set_title(m.replace("_", " "), fontsize=9)
+        ax.set_ylabel(labels[m], fontsize=MIN_FONT_PT + 1)
+        plain_ticks(ax, "y")
+    for ax in axes[len(METRICS):]:
+        ax.remove()  # no empty panels
+    fig_metrics.suptitle("path metrics per track (box: quartiles; dots: tracks)",
+                         fontsize=MIN_FONT_PT + 2)
     return fig_tracks, fig_metrics
 
 

@@ -495,7 +495,7 @@ def plot_fit(table, fit: KappaFit, ax=None):
     if ax is None:
         from matplotlib.figure import Figure  # no pyplot: no backend or global state
 
-        fig = Figure(figsize=(5, 3.5), layout="constrained")
+        fig = Figure(figsize=(7.5, 3.5), layout="constrained")
         ax = fig.add_subplot()
     else:
         fig = ax.figure
@@ -505,8 +505,12 @@ def plot_fit(table, fit: KappaFit, ax=None):
     ax.plot(grid, fit(grid), "-", label=f"degree-{fit.degree} fit")
     lo, hi = fit.ci
     ax.errorbar([0.0], [fit.kappa], yerr=[[fit.kappa - lo], [hi - fit.kappa]], fmt="s", color="k",
-                capsize=3, label=f"κ(0) = {fit.kappa:.4g} ({fit.confidence:.0%} CI)")
-    ax.set_xlabel("driving frequency (Hz)")
-    ax.set_ylabel("κ (dyn·cm/rad)")
-    ax.legend(fontsize=8)
+                capsize=3, label=f"κ(0 Hz) = {fit.kappa:.0f} dyn·cm/rad\n(bar: {fit.confidence:.0%} CI)")
+    ax.set_xlabel("driving frequency [Hz]")
+    ax.set_ylabel("κ [dyn·cm/rad]")
+    from moth.figstyle import legend_beside, plain_ticks
+
+    plain_ticks(ax, "both")
+    ax.set_title("κ = Re(T/Θ) + I ω² per trial, extrapolated to 0 Hz", fontsize=9)
+    legend_beside(ax)
     return fig

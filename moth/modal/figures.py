@@ -17,6 +17,7 @@ import pathlib
 
 import numpy as np
 
+from moth.figstyle import MIN_FONT_PT, legend_beside, plain_ticks
 from moth.modal.analysis import (
     PAPER_HZ,
     BodeResult,
@@ -28,7 +29,6 @@ from moth.modal.analysis import (
     format_frequency,
     undamped_modes,
 )
-from moth.figstyle import MIN_FONT_PT, legend_beside, plain_ticks
 from moth.model import Params
 
 __all__ = ["plot_bode", "plot_modes", "plot_poles", "write_figures"]
