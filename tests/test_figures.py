@@ -93,3 +93,56 @@ def test_no_backend_switch_or_pyplot_in_the_library():
                     and node.func.attr == "use" and isinstance(node.func.value, ast.Name)
                     and node.func.value.id == "matplotlib"):
                 raise AssertionError(f"{path}: matplotlib.use() in the library")
+
+
+def test_every_panel_line_is_in_a_legend_and_goals_stop_with_the_data():
+    from moth.plots import flight_panels
+
+    f = _flight()
+    fig = flight_panels(f)
+    for ax in fig.axes:
+        legend = ax.get_legend()
+        assert legend is not None
+        assert [t.get_text() for t in legend.get_texts()] == [ln.get_label() for ln in ax.lines]
+        for ln in ax.lines:
+            x = ln.get_xdata()
+            assert x[0] >= f.times[0] and x[-1] <= f.times[-1]
+    names = [t.get_text() for ax in fig.axes[:3] for t in ax.get_legend().get_texts()]
+    assert {"goal x = 0", "goal y (eq. 2)", "goal θ = 90°"} <= set(names)
+    title = fig.get_suptitle()
+    assert "body lengths" in title and "dimensionless" in title and "median" not in title
+
+
+def test_timeseries_has_no_empty_columns(tmp_path):
+    from moth.study import figures
+
+    f = _flight()
+    stale = tmp_path / "a3.png"
+    stale.write_bytes(b"old")
+    assert figures.timeseries({}, "reduced", stale) is None and not stale.exists()
+    out = figures.timeseries({"fa": f, "us": f}, "regular", tmp_path / "a2.png")
+    assert out.exists()
+
+
+def test_fig3_log_axis_only_when_values_spread_over_a_decade(tmp_path, monkeypatch):
+    import pandas as pd
+    from matplotlib.figure import Figure
+
+    from moth.study import figures
+
+    made = []
+    real_savefig = Figure.savefig
+    monkeypatch.setattr(Figure, "savefig", lambda self, *a, **k: made.append(self) or
+                        real_savefig(self, *a, **k))
+    rows = [{"group": g, "tracking_error_mean": te, "cost_of_transport_mean": 20.0 + i}
+            for i, (g, te) in enumerate([("fa-regular", 2.0), ("fa-regular", 3.0),
+                                         ("ua-regular", 0.02), ("ua-regular", 0.03)])]
+    figures.fig3(pd.DataFrame(rows), {}, {}, tmp_path / "fig3.png")
+    te_ax, cot_ax = made[-1].axes
+    assert te_ax.get_yscale() == "log" and cot_ax.get_yscale() == "linear"
+    assert te_ax.get_ylabel() == "tracking error [body lengths], log scale"
+    assert cot_ax.get_ylabel() == "cost of transport (dimensionless)"
+    assert [t.get_text() for t in te_ax.get_xticklabels()] == ["fa", "ua"]  # no empty slots
+    made[-1].canvas.draw()
+    labels = [t.get_text() for t in te_ax.get_yticklabels() if t.get_text()]
+    assert labels and not any("times" in x or "$" in x for x in labels)
