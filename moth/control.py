@@ -40,42 +40,17 @@ import numpy as np
 
 from moth import goal as goal_mod
 from moth import metrics
+from moth.boxes import PRESETS, ControlBox, control_box
 from moth.flight import Flight
 from moth.integrate import DEFAULT_STEPS, SCREEN_JAC_EVERY, SCREEN_STEPS, rollout
 from moth.model import Params
 
-__all__ = ["WEIGHTS", "ControlBox", "Flight", "FlightError", "draw_controls", "fly", "loss"]
+__all__ = ["PRESETS", "WEIGHTS", "ControlBox", "Flight", "FlightError", "control_box", "draw_controls",
+           "fly", "loss"]
 
 #: Loss weights of Table A3, by state variable (docs/decisions.md §D8). φ and φ̇ are not penalised.
 WEIGHTS = {"x": 1e9, "y": 1e10, "theta": 1e10, "xd": 1e-5, "yd": 1e-5, "thetad": 1e8}
 _W_INDEX = {"x": 0, "y": 1, "theta": 2, "xd": 4, "yd": 5, "thetad": 6}
-
-
-@dataclasses.dataclass(frozen=True)
-class ControlBox:
-    """Ranges of the uniformly drawn controls (docs/decisions.md §D7).
-
-    F in dyn (44 300 dyn = 0.443 N), α in rad, torques in dyn·cm (1e5 dyn·cm = 0.01 N·m).
-    The torque ranges are symmetric: a one-signed torque cannot correct both ways.
-    """
-
-    F: tuple = (0.0, 44300.0)
-    alpha: tuple = (0.0, 2 * math.pi)
-    tau_abdo: tuple = (-1e5, 1e5)
-    tau_wing: tuple = (-1e5, 1e5)
-
-    def validated(self) -> ControlBox:
-        for name in ("F", "alpha", "tau_abdo", "tau_wing"):
-            lo_hi = getattr(self, name)
-            try:
-                lo, hi = (float(v) for v in lo_hi)
-            except (TypeError, ValueError):
-                raise ValueError(f"box.{name}: expected a (low, high) pair, got {lo_hi!r}") from None
-            if not (math.isfinite(lo) and math.isfinite(hi)):
-                raise ValueError(f"box.{name}: expected finite bounds, got {lo_hi!r}")
-            if not hi > lo:
-                raise ValueError(f"box.{name}: empty range ({lo}, {hi}); expected low < high")
-        return self
 
 
 def draw_controls(rng: np.random.Generator, n: int, box: ControlBox, wing_torque: bool) -> np.ndarray:
@@ -146,8 +121,9 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
         Fixes the whole flight.
     weights : dict, optional
         Loss weights by state name (x, y, theta, xd, yd, thetad); default Table A3.
-    box : ControlBox, optional
-        Control ranges; default the `paper-text` box (docs/decisions.md §D7).
+    box : str or ControlBox, optional
+        Control ranges: a preset name (``"paper-text"``, the default, or ``"authors-code"``)
+        or a box (:func:`control_box`; docs/decisions.md §D7).
     screen_steps : int or None
         Steps per horizon for screening all samples; None screens at the accurate setting.
     steps : int, optional
@@ -173,7 +149,7 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
     """
     if not isinstance(params, Params):
         raise ValueError("params: expected a moth.model.Params from moth.model.params()")
-    box = (box or ControlBox()).validated()
+    box = control_box(box)
     if weights is not None:
         unknown = set(weights) - set(_W_INDEX)
         if unknown:

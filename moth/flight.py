@@ -109,7 +109,9 @@ class Flight:
             ``group``, ``seed``, ``replans``, ``tracking_error_mean``/``_median``,
             ``cost_of_transport_mean``/``_median``/``_nonfinite``, ``refined_min``,
             ``refined_median``, ``refined_max`` (samples per re-plan at the accurate
-            setting; NaN for a flight without re-plans), ``wall_time_s``, ``complete``.
+            setting; NaN for a flight without re-plans), ``tracking_error_authors_mean``/
+            ``_median`` (definition ``authors-matlab``, docs/decisions.md §D14),
+            ``wall_time_s``, ``complete``.
         """
         te = metrics.summary(self.tracking_error)
         cot = metrics.summary(self.cost_of_transport)
@@ -122,8 +124,29 @@ class Flight:
             "refined_min": int(ref.min()) if ref.size else math.nan,
             "refined_median": float(np.median(ref)) if ref.size else math.nan,
             "refined_max": int(ref.max()) if ref.size else math.nan,
+            **{f"tracking_error_authors_{k}": v for k, v in metrics.summary(
+                self.tracking_error_of("authors-matlab")).items() if k in ("mean", "median")},
             "wall_time_s": self.wall_time, "complete": self.complete,
         }
+
+    def tracking_error_of(self, definition: str = "horizon-end") -> np.ndarray:
+        """Tracking error under a named definition (:data:`moth.metrics.TRACKING_ERROR_DEFINITIONS`).
+
+        ``"horizon-end"`` is the recorded per-re-plan series (n,); ``"authors-matlab"`` is
+        evaluated on the executed states against the goal at the same instants (n + 1,).
+        Dimensionless (body lengths; docs/decisions.md §D14).
+        """
+        if definition == "horizon-end":
+            return np.asarray(self.tracking_error)
+        return metrics.tracking_error_by(definition, self.times, self.states, self.predicted,
+                                         self.goal, self.params.body_length)
+
+    @property
+    def box(self):
+        """The control box the flight was flown with (:class:`moth.boxes.ControlBox`)."""
+        from moth.boxes import control_box
+
+        return control_box(self.settings["box"])
 
     def to_xarray(self):
         """The flight as an :class:`xarray.Dataset` (see the module docstring).
@@ -176,6 +199,11 @@ class Flight:
             "decisions": "docs/decisions.md (the settlements of the paper's open points)",
             "group": self.params.group, "seed": int(self.seed),
             "complete": int(bool(self.complete)), "wall_time_s": float(self.wall_time),
+            "control_box": self.box.name,
+            "control_box_json": json.dumps(self.box.as_dict(), sort_keys=True),
+            "tracking_error_definition": "horizon-end",
+            "tracking_error_definitions_json": json.dumps(metrics.TRACKING_ERROR_DEFINITIONS),
+            "cost_of_transport_definition": metrics.COST_OF_TRANSPORT_DEFINITION,
         }
         for f in dataclasses.fields(self.params):
             v = getattr(self.params, f.name)

@@ -13,7 +13,11 @@ import os
 import pathlib
 import tempfile
 
-__all__ = ["ResultFileError", "atomic_output", "atomic_write", "json_safe"]
+__all__ = ["ResultFileError", "atomic_output", "atomic_write", "json_safe",
+           "remove_temporaries", "temporary_glob"]
+
+#: Marks a temporary file of :func:`atomic_output`: ``.<name>.<random>.tmp<suffix>``.
+_TMP_MARK = ".tmp"
 
 
 class ResultFileError(ValueError):
@@ -26,6 +30,30 @@ def _umask() -> int:
     return mask
 
 
+def temporary_glob(path) -> str:
+    """The glob pattern (relative to ``path``'s folder) of :func:`atomic_output`'s temporaries for ``path``.
+
+    A temporary is named ``.<name>.<random>.tmp<suffix>``, e.g. ``.run-003.nc.k2j3h.tmp.nc``
+    for ``run-003.nc``: hidden, never matched by ``run-*.nc``, and with the target's suffix.
+    """
+    path = pathlib.Path(path)
+    return f".{path.name}.*{_TMP_MARK}{path.suffix}"
+
+
+def remove_temporaries(path) -> list:
+    """Remove the temporaries that a killed writer of ``path`` left beside it; return their paths.
+
+    Call it only while no other process may be writing ``path`` (e.g. under a study's lock).
+    """
+    path = pathlib.Path(path)
+    if not path.parent.is_dir():
+        return []
+    removed = sorted(path.parent.glob(temporary_glob(path)))
+    for tmp in removed:
+        tmp.unlink(missing_ok=True)
+    return removed
+
+
 @contextlib.contextmanager
 def atomic_output(path):
     """Yield a temporary path beside ``path``; move it into place on success.
@@ -33,12 +61,13 @@ def atomic_output(path):
     The temporary file lives in the same folder (so :func:`os.replace` is
     atomic), keeps the suffix (so writers that infer a format from it still
     work) and gets ordinary permissions (mkstemp's are 0600). On error it is
-    removed and ``path`` is left untouched.
+    removed and ``path`` is left untouched; a writer killed outright leaves it,
+    named as :func:`temporary_glob` says, for :func:`remove_temporaries`.
     """
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix or ".tmp",
-                               dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f"{_TMP_MARK}{path.suffix}",
+                               dir=path.parent)  # matches temporary_glob(path)
     os.close(fd)
     os.chmod(tmp, 0o666 & ~_umask())
     try:

@@ -4,6 +4,14 @@ Each is evaluated per re-plan on the selected sample's 20 ms prediction (the
 paper's "20 ms interval"): from the re-plan's initial state to the predicted
 state at the horizon's end (docs/decisions.md §D9).
 
+Tracking error has two named definitions (:data:`TRACKING_ERROR_DEFINITIONS`,
+docs/decisions.md §D14): ``"horizon-end"`` (eq. 4 as the text words it; the
+recorded series) and ``"authors-matlab"`` (the authors' curation scripts: the
+executed trajectory against the goal at the same instant). A flight's score
+under either is the mean (and median) of the finite values. Cost of transport
+has one (:data:`COST_OF_TRANSPORT_DEFINITION`): the authors' repository does not
+compute it.
+
 Caveats
 -------
 - The cost of transport divides by the distance travelled |Δr|; an interval in
@@ -17,7 +25,22 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["cost_of_transport", "summary", "tracking_error", "work"]
+__all__ = ["COST_OF_TRANSPORT_DEFINITION", "TRACKING_ERROR_DEFINITIONS", "cost_of_transport",
+           "summary", "tracking_error", "tracking_error_by", "tracking_error_executed", "work"]
+
+#: The named tracking-error definitions and what each is (docs/decisions.md §D14).
+TRACKING_ERROR_DEFINITIONS = {
+    "horizon-end": "eq. 4 at each re-plan: the chosen sample's predicted position at the 20 ms "
+                   "horizon's end against the goal there, over the body length 2 (L1 + L2); "
+                   "flight score: mean over the re-plans",
+    "authors-matlab": "the authors' curation scripts (curateTheData_MPC_12h_hws_LSF_1.m, "
+                      "error_MPC_v12h_hws_LSF_1.m): the executed trajectory against the goal at the "
+                      "same instant, over the body length 2 (L1 + L2); flight score: mean over the "
+                      "trajectory points, the start included; here the points are the executed "
+                      "states at the re-plan instants (every 5 ms), theirs every 0.2 ms",
+}
+#: The one cost-of-transport definition (eq. 6; docs/decisions.md §D14).
+COST_OF_TRANSPORT_DEFINITION = "interval"
 
 
 def tracking_error(end, goal, body_length: float) -> np.ndarray:
@@ -37,6 +60,55 @@ def tracking_error(end, goal, body_length: float) -> np.ndarray:
     """
     end, goal = np.asarray(end), np.asarray(goal)
     return np.hypot(end[..., 0] - goal[..., 0], end[..., 1] - goal[..., 1]) / body_length
+
+
+def tracking_error_executed(times, states, body_length: float) -> np.ndarray:
+    """Tracking error of the executed trajectory (definition ``"authors-matlab"``).
+
+    Parameters
+    ----------
+    times : array, shape (m,)
+        Instants of the executed states [s].
+    states : array, shape (m, 8)
+        Executed states at those instants (x, y in cm).
+    body_length : float
+        2 (L1 + L2) [cm].
+
+    Returns
+    -------
+    ndarray, shape (m,)
+        √((x(t) − x_goal(t))² + (y(t) − y_goal(t))²) / body length, dimensionless.
+    """
+    from moth.goal import goal_state
+
+    return tracking_error(np.asarray(states), goal_state(np.asarray(times, float)), body_length)
+
+
+def tracking_error_by(definition: str, times, states, predicted, goal, body_length: float):
+    """Tracking-error series of a flight under a named definition (:data:`TRACKING_ERROR_DEFINITIONS`).
+
+    Parameters
+    ----------
+    definition : {"horizon-end", "authors-matlab"}
+    times : (n + 1,) s; states : (n + 1, 8) — re-plan instants and executed states.
+    predicted, goal : (n, 8) — predicted states at each horizon's end and the goal there.
+    body_length : float [cm]
+
+    Returns
+    -------
+    ndarray, dimensionless: (n,) for ``"horizon-end"``, (n + 1,) for ``"authors-matlab"``.
+
+    Raises
+    ------
+    ValueError
+        An unknown definition.
+    """
+    if definition == "horizon-end":
+        return tracking_error(predicted, goal, body_length)
+    if definition == "authors-matlab":
+        return tracking_error_executed(times, states, body_length)
+    raise ValueError(f"tracking_error_definition: unknown {definition!r}; expected one of "
+                     f"{', '.join(TRACKING_ERROR_DEFINITIONS)}")
 
 
 def work(u, start, end, L3: float) -> np.ndarray:

@@ -39,7 +39,12 @@ def test_report_from_tiny_study(tiny_study, capsys):
     js = json.loads((tiny_study / "report.json").read_text())
     assert js["settings"]["runs"] == 2
     verdicts = [c["verdict"] for c in js["claims"]]
-    assert len(verdicts) == 8 and set(verdicts) <= {"agree", "disagree", "inconclusive"}
+    # 8 claims, then the 3 tracking-error claims again under the authors' definition (§D14)
+    assert len(verdicts) == 11 and set(verdicts) <= {"agree", "disagree", "inconclusive"}
+    assert [c["definition"] for c in js["claims"]] == [
+        "horizon-end", None, "horizon-end", "horizon-end", None, None, None, None,
+        "authors-matlab", "authors-matlab", "authors-matlab"]
+    assert "paper-text" in text and "`authors-matlab`" in text
     # 20 ms flights cannot show a full abdomen turn: never "disagree" below 10 s
     assert js["claims"][5]["verdict"] != "disagree"
 
@@ -125,3 +130,82 @@ def test_walkthrough_notebook_committed_without_outputs():
     code = [c for c in nb["cells"] if c["cell_type"] == "code"]
     assert code and all(not c.get("outputs") and c.get("execution_count") is None for c in code)
     assert not any("import derive" in "".join(c["source"]) for c in code)
+
+
+SMALL = {"runs": 2, "groups": ["fa-regular", "ua-reduced"], "workers": 1, **TINY}
+
+
+@pytest.fixture(scope="module")
+def two_studies(tmp_path_factory):
+    a, b = tmp_path_factory.mktemp("paper-text"), tmp_path_factory.mktemp("authors-code")
+    sweep.run_sweep(a, **SMALL)
+    sweep.run_sweep(b, box="authors-code", **SMALL)
+    return a, b
+
+
+def test_comparison_report(two_studies, tmp_path, capsys):
+    from moth.cli import main
+
+    a, b = two_studies
+    out = tmp_path / "cmp"
+    assert main(["report", str(a), str(b), "--out", str(out)]) == 0
+    assert "report.md" in capsys.readouterr().out
+    text = (out / "report.md").read_text()
+    assert (out / "fig3_compare.png").stat().st_size > 10_000
+    js = json.loads((out / "report.json").read_text())
+    assert js["differ"] == ["control box", "control box bounds"]
+    assert [s["settings"]["box"] for s in js["studies"]] == ["paper-text", "authors-code"]
+    claims_md = text.split("## The paper's computational claims")[1].split("## Fig. 3")[0]
+    rows = [r for r in claims_md.splitlines() if r.startswith(("| (", "| Kruskal"))]
+    assert len(rows) == 11
+    for r in rows:
+        cells = [c.strip() for c in r.strip("|").split("|")]
+        assert cells[-1] == "control box, control box bounds"
+        assert {cells[-3], cells[-2]} <= {"**agree**", "**disagree**", "**inconclusive**"}
+    assert f"verdict: {a.name}" in text and f"verdict: {b.name}" in text
+    med = text.split("## Per-group medians side by side")[1]
+    assert f"TE authors-matlab: {b.name}" in med and "| fa-regular | 2 | 2 |" in med
+    from moth.study import flight_table
+
+    m = js["medians"][b.name]["tracking_error_mean"]["fa-regular"]
+    assert m == pytest.approx(float(np.median(
+        flight_table(b).query("group == 'fa-regular'")["tracking_error_mean"])))
+
+
+def test_comparison_needs_out_and_two_studies(two_studies, capsys):
+    from moth.cli import main
+
+    a, b = two_studies
+    assert main(["report", str(a), str(b)]) == 2
+    assert "--out" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="two or more"):
+        report.write_comparison([a], a / "x")
+
+
+def test_single_small_study_with_out(two_studies, tmp_path):
+    a, _ = two_studies
+    path = report.write_report(a, out=tmp_path / "r", tracking_error_definition="authors-matlab")
+    text = path.read_text()
+    assert path.parent == tmp_path / "r" and "Tracking error of the tables and Fig. 3: " \
+        "`authors-matlab`" in text
+    js = json.loads((tmp_path / "r" / "report.json").read_text())
+    assert js["settings"]["tracking_error_definition"] == "authors-matlab"
+    assert js["claims"][0]["definition"] == "authors-matlab"
+
+
+def test_report_refuses_file_in_another_groups_folder(two_studies, tmp_path):
+    import shutil
+
+    a, _ = two_studies
+    work = tmp_path / "s"
+    shutil.copytree(a, work)
+    stray = sweep.flight_path(work, "ua-reduced", 5)
+    shutil.copy(sweep.flight_path(work, "fa-regular", 1), stray)
+    with pytest.raises(ValueError, match=f"{stray} records group fa-regular but lies in the "
+                                         "folder of ua-reduced"):
+        report.write_report(work)
+    stray.unlink()
+    misplaced = sweep.flight_path(work, "fa-regular", 1)  # run 0's file under run 1's name
+    shutil.copy(sweep.flight_path(work, "fa-regular", 0), misplaced)
+    with pytest.raises(ValueError, match=f"{misplaced} is not run 1 of fa-regular"):
+        report.write_report(work)

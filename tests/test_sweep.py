@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import pathlib
 import shutil
 import signal
 import subprocess
@@ -142,6 +143,7 @@ def test_failed_flight_saved_and_not_retried(tmp_path, monkeypatch):
     def failing(params, **kw):
         partial = real(params, **{**kw, "duration": 0.005})
         partial.complete = False
+        partial.settings = {**partial.settings, "duration": kw["duration"]}  # as a real failure
         raise control.FlightError("all samples diverged", partial)
 
     monkeypatch.setattr(control, "fly", failing)
@@ -152,6 +154,25 @@ def test_failed_flight_saved_and_not_retried(tmp_path, monkeypatch):
     monkeypatch.setattr(control, "fly", real)
     res = sweep.run_sweep(tmp_path, runs=1, groups=["ua-regular"], workers=1, **TINY)
     assert (res.flown, res.skipped, res.failed) == (0, 1, 1)
+
+
+def _killed_writer(path):
+    """A process killed (SIGKILL) inside moth.io.atomic_output(path), after writing half a file."""
+    code = ("import os, signal, sys\n"
+            "from moth.io import atomic_output\n"
+            "with atomic_output(sys.argv[1]) as tmp:\n"
+            "    tmp.write_bytes(b'half')\n"
+            "    os.kill(os.getpid(), signal.SIGKILL)\n")
+    old = path.read_bytes() if path.exists() else None
+    done = subprocess.run([sys.executable, "-c", code, str(path)], check=False)
+    assert done.returncode == -signal.SIGKILL
+    assert (path.read_bytes() if path.exists() else None) == old  # the target is untouched
+    assert len(list(path.parent.glob(f".{path.name}.*"))) == 1  # and the temporary is left
+
+
+def _all_nc(out):
+    """Every .nc file under out/flights, hidden ones (temporaries) included."""
+    return sorted(p for p in (out / "flights").rglob("*") if p.name.endswith(".nc"))
 
 
 def test_sigkill_then_resume(tmp_path):
@@ -171,11 +192,15 @@ def test_sigkill_then_resume(tmp_path):
         proc.wait()
     before = len(list((out / "flights").glob("*/run-*.nc")))
     assert 1 <= before <= 8
-    (out / "flights" / "fa-regular" / ".run-003.nc.zzz.tmp").write_bytes(b"half")  # as if killed
+    _killed_writer(sweep.flight_path(out, "fa-regular", 3))  # a flight being saved when killed
+    _killed_writer(out / "manifest.json")
+    assert len(_all_nc(out)) == before + 1
     done = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     files = sorted((out / "flights").glob("*/run-*.nc"))
-    assert len(files) == 8 and not list((out / "flights").glob("*/.*.tmp"))
+    assert len(files) == 8 and _all_nc(out) == files
+    assert sorted(p.name for p in out.iterdir()) == [".sweep.lock", "flights", "manifest.json"] or \
+        sorted(p.name for p in out.iterdir()) == ["flights", "manifest.json"]
     for f in files:
         assert load_flight(f).complete
     m = json.loads((out / "manifest.json").read_text())
@@ -242,3 +267,107 @@ def test_progress_off_a_terminal_is_plain_lines(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "\r" not in err
     assert err.splitlines()[-1].startswith("sweep: 2/2 flights (100 %)")
+
+
+def _descendants(pid):
+    """Process ids of every live descendant of pid (Linux /proc)."""
+    found, todo = set(), [pid]
+    while todo:
+        p = todo.pop()
+        for task in pathlib.Path(f"/proc/{p}/task").glob("*"):
+            try:
+                kids = [int(c) for c in (task / "children").read_text().split()]
+            except OSError:
+                continue
+            for c in kids:
+                if c not in found:
+                    found.add(c)
+                    todo.append(c)
+    return found
+
+
+def _cmdline(pid) -> bytes:
+    try:
+        return pathlib.Path(f"/proc/{pid}/cmdline").read_bytes()
+    except OSError:
+        return b""
+
+
+def _alive(pid):
+    try:
+        state = pathlib.Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_sigkill_of_two_worker_sweep_leaves_no_workers(tmp_path):
+    out = tmp_path / "killed2"
+    cmd = [sys.executable, "-m", "moth.cli", "sweep", "--out", str(out), "--runs", "4",
+           "--groups", ",".join(PAIR), "--duration", "0.02", "--samples", "20",
+           "--screen-steps", "4", "--workers", "2", "--seed", "7", "--no-progress"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    workers = set()
+    deadline = time.monotonic() + 90
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            workers = {c for c in _descendants(proc.pid)
+                       if b"spawn_main" in _cmdline(c)}
+            if len(workers) >= 2:
+                break
+            time.sleep(0.05)
+        assert len(workers) >= 2, "the pool's workers never started"
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        if proc.poll() is None:
+            os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline and any(_alive(w) for w in workers):
+        time.sleep(0.1)
+    left = [w for w in workers if _alive(w)]
+    for w in left:
+        os.kill(w, signal.SIGKILL)
+    assert not left, f"workers {left} outlived the killed sweep"
+
+
+def test_resume_under_another_box_refused(serial):
+    out, _ = serial
+    before = {p: p.stat().st_mtime_ns for p in (out / "flights").glob("*/*.nc")}
+    m = json.loads((out / "manifest.json").read_text())
+    assert m["study"]["box"]["name"] == "paper-text" and m["options"]["box"]["tau_abdo"] == [-1e5, 1e5]
+    with pytest.raises(ValueError, match=r"box: paper-text \(.*\) there, authors-code \(.*\) now"):
+        sweep.run_sweep(out, runs=2, groups=PAIR, workers=1, box="authors-code", **TINY)
+    assert before == {p: p.stat().st_mtime_ns for p in (out / "flights").glob("*/*.nc")}
+
+
+@pytest.mark.parametrize("change, match", [
+    ({"samples": 21}, "samples: 20 there, 21 now"),
+    ({"box": "authors-code"}, r"box: paper-text \(.*\) there, authors-code \(.*\) now"),
+    ({"duration": 0.025}, "duration: 0.02 there, 0.025 now"),
+])
+def test_resume_without_manifest_checks_every_file(serial, tmp_path, change, match):
+    out, _ = serial
+    work = tmp_path / "study"
+    shutil.copytree(out, work)
+    (work / "manifest.json").unlink()
+    before = {p: p.read_bytes() for p in (work / "flights").glob("*/*.nc")}
+    with pytest.raises(ValueError, match=match) as err:
+        sweep.run_sweep(work, runs=2, groups=PAIR, workers=1, **{**TINY, **change})
+    assert str(sweep.flight_path(work, PAIR[1], 0)) in str(err.value)
+    assert before == {p: p.read_bytes() for p in (work / "flights").glob("*/*.nc")}
+    assert not (work / "manifest.json").exists()
+    res = sweep.run_sweep(work, runs=2, groups=PAIR, workers=1, **TINY)  # the same settings: kept
+    assert (res.flown, res.skipped) == (0, 4)
+
+
+def test_check_settings():
+    from moth.control import control_box
+
+    rec = {"duration": 0.02, "samples": 20, "refine": 8, "box": control_box().as_dict()}
+    assert sweep.check_settings(rec, {"duration": 0.02, "samples": 20, "refine": 8,
+                                      "box": control_box(), "steps": None}) == []
+    assert sweep.check_settings({**rec, "samples": 5, "refine": 5}, {"samples": 5, "refine": 8}) == []
+    d = sweep.check_settings({"samples": 20}, {"samples": 20, "box": control_box()})
+    assert d == [f"box: not recorded there, {control_box().describe()} now"]

@@ -32,6 +32,15 @@ def add_arguments(p):
                    help="screening steps per horizon (default moth.integrate.SCREEN_STEPS; 0: none; §D13)")
     p.add_argument("--refine", type=int, default=8,
                    help="best screened samples re-integrated accurately (default 8)")
+    p.add_argument("--box", default="paper-text", metavar="NAME",
+                   help="control box preset: paper-text (default) or authors-code "
+                        "(docs/decisions.md §D7)")
+    p.add_argument("--tau-abdo", default=None, metavar="LO,HI",
+                   help="override the abdominal torque range [dyn*cm], e.g. --tau-abdo=-2e5,2e5")
+    p.add_argument("--tau-wing", default=None, metavar="LO,HI",
+                   help="override the wing torque range [dyn*cm]")
+    p.add_argument("--force", default=None, metavar="LO,HI",
+                   help="override the wing force range [dyn]")
     p.add_argument("--params", type=pathlib.Path, default=None, help="TOML file of parameter overrides")
     p.add_argument("--threads", type=int, default=None, help="numba threads (default all cores)")
     p.add_argument("--out", type=pathlib.Path, default=None, help="result file (.nc)")
@@ -41,7 +50,7 @@ def add_arguments(p):
 
 def run(args) -> int:
     from moth import integrate
-    from moth.control import FlightError, fly
+    from moth.control import FlightError, control_box, fly
     from moth.flight import save_flight
     from moth.model import params
 
@@ -54,11 +63,13 @@ def run(args) -> int:
         if args.threads < 1:
             raise ValueError(f"--threads: expected ≥ 1, got {args.threads}")
         integrate.set_threads(args.threads)
+    box = control_box(args.box, tau_abdo=args.tau_abdo, tau_wing=args.tau_wing, F=args.force)
     screen = integrate.SCREEN_STEPS if args.screen_steps is None else (args.screen_steps or None)
     status = 0
     try:
         flight = fly(p, duration=args.duration, samples=args.samples, horizon=args.horizon,
                      execute=args.execute, seed=args.seed, screen_steps=screen, refine=args.refine,
+                     box=box,
                      progress=not args.no_progress and sys.stderr.isatty())
     except FlightError as exc:
         print(f"moth fly: {exc}; saving the flight so far", file=sys.stderr)
@@ -70,7 +81,7 @@ def run(args) -> int:
         print(json.dumps(summary, sort_keys=True))
     else:
         print(f"{summary['group']} seed {summary['seed']}: {summary['replans']} re-plans in "
-              f"{summary['wall_time_s']:.1f} s")
+              f"{summary['wall_time_s']:.1f} s, box {box.describe()}")
         print(f"  tracking error   mean {summary['tracking_error_mean']:.4g}  "
               f"median {summary['tracking_error_median']:.4g}")
         print(f"  cost of transport mean {summary['cost_of_transport_mean']:.4g}  "

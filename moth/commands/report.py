@@ -3,24 +3,40 @@ the statistics (Kruskal–Wallis, Dunn with Bonferroni, letter groupings, Mann�
 and the paper's computational claims beside what the study found.
 
 DIR is a folder written by ``moth sweep``. Also writes DIR/flights.csv (per-flight
-summaries) and DIR/report.json (every number of the report).
+summaries) and DIR/report.json (every number of the report). With several folders
+(``moth report DIR_A DIR_B … --out OUT``) it compares the studies instead:
+OUT/report.md with one verdict column per study for each claim, the settings that
+differ, Fig. 3 side by side and the per-group medians side by side.
 """
 
 from __future__ import annotations
 
 NAME = "report"
-HELP = "statistics, figures and the paper's claims for a study folder (DIR/report.md)"
+HELP = "statistics, figures and the paper's claims for a study folder, or several side by side"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("dir", metavar="DIR", help="study folder written by `moth sweep`")
+    parser.add_argument("dirs", nargs="+", metavar="DIR", help="study folder(s) written by `moth sweep`")
+    parser.add_argument("--out", default=None, metavar="OUT",
+                        help="output folder (default: DIR for one study; required for several)")
     parser.add_argument("--alpha", type=float, default=0.05,
                         help="significance level (default 0.05)")
+    parser.add_argument("--tracking-error", default="horizon-end",
+                        choices=["horizon-end", "authors-matlab"],
+                        help="tracking-error definition of Fig. 3 and the tables; the claims give "
+                             "both (docs/decisions.md §D14; default horizon-end)")
 
 
 def run(args) -> int:
-    from moth.study.report import write_report
+    from moth.study.report import write_comparison, write_report
 
-    path = write_report(args.dir, alpha=args.alpha)
+    if len(args.dirs) == 1:
+        path = write_report(args.dirs[0], alpha=args.alpha, out=args.out,
+                            tracking_error_definition=args.tracking_error)
+    elif args.out is None:
+        raise ValueError("--out: required with several study folders (where the comparison goes)")
+    else:
+        path = write_comparison(args.dirs, args.out, alpha=args.alpha,
+                                tracking_error_definition=args.tracking_error)
     print(f"wrote {path}")
     return 0

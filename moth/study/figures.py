@@ -19,7 +19,7 @@ from moth.model import ABDOMENS, GROUPS, TREATMENTS
 #: A metric is drawn on a log axis when its largest positive value exceeds the smallest this much.
 LOG_SPREAD = 10.0
 
-__all__ = ["fig3", "timeseries"]
+__all__ = ["fig3", "fig3_compare", "timeseries"]
 
 
 def spread_needs_log(values) -> bool:
@@ -149,5 +149,32 @@ def timeseries(flights: dict, abdomen: str, path, title: str = "") -> pathlib.Pa
                              fontsize=MIN_FONT_PT + 2)
         draw_panels(axes[:, j], f, ylabels=j == 0, legend=j == ncol - 1)
     fig.suptitle(title or f"{abdomen} abdomen: the flight with the median tracking error per group")
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def fig3_compare(studies, path, te="tracking_error_mean",
+                 cot="cost_of_transport_mean") -> pathlib.Path:
+    """Fig. 3 of several studies side by side: one column per study, (a) tracking error and
+    (b) cost of transport in rows; each panel has its own y axis (log when spread, as Fig. 3).
+
+    Parameters
+    ----------
+    studies : sequence of (label, df, letters_te, letters_cot)
+        Per study: its name, its flight table (complete flights) and letters as in :func:`fig3`.
+    path : where to write the PNG.
+    te, cot : the columns to plot (per-flight means by default).
+    """
+    from matplotlib.figure import Figure
+
+    n = len(studies)
+    fig = Figure(figsize=(5.5 * n, 8), layout="constrained")
+    axes = fig.subplots(2, n, squeeze=False)
+    for j, (label, df, let_te, let_cot) in enumerate(studies):
+        _boxes(axes[0, j], df, te, let_te, f"(a) tracking error — {label}",
+               "tracking error [body lengths]" if j == 0 else "")
+        _boxes(axes[1, j], df, cot, let_cot, f"(b) cost of transport — {label}",
+               "cost of transport (dimensionless)" if j == 0 else "")
+    path = pathlib.Path(path)
     fig.savefig(path, dpi=110)
     return path

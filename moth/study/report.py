@@ -30,12 +30,16 @@ import pathlib
 import numpy as np
 
 from moth.io import json_safe
+from moth.metrics import TRACKING_ERROR_DEFINITIONS
 from moth.model import ABDOMENS, GROUPS, TREATMENTS
 from moth.study import stats
 
-__all__ = ["PAPER", "analyse", "claims", "pairs_verdict", "write_report"]
+__all__ = ["PAPER", "TE_COLUMNS", "analyse", "claim_rows", "claims", "pairs_verdict",
+           "write_comparison", "write_report"]
 
 TE, COT = "tracking_error_mean", "cost_of_transport_mean"
+#: Per-flight tracking-error column by definition (moth.metrics.TRACKING_ERROR_DEFINITIONS, §D14).
+TE_COLUMNS = {"horizon-end": TE, "authors-matlab": "tracking_error_authors_mean"}
 _RES_TE = "Results, “Simulated flight: non-dimensional tracking error”"
 _RES_COT = "Results, “Simulated flight: cost of transport”"
 _DISC = "Discussion, “Fully actuated and underactuated controls”"
@@ -107,7 +111,7 @@ def analyse(df, alpha: float = 0.05) -> dict:
     ok = df[df["complete"]] if len(df) else df
     groups = [g for g in GROUPS if (ok["group"] == g).any()] if len(ok) else []
     out = {"alpha": alpha, "groups": groups, "metrics": {}}
-    for value in stats.METRICS:
+    for value in (v for v in stats.METRICS if v in df.columns):
         kw = stats.kruskal(ok, value, groups)
         p = stats.dunn(ok, value, groups) if groups else None
         med = _medians(ok, value)
@@ -171,16 +175,26 @@ def _spin_claim(sp, duration):
                     "10 s (shorter flights may end before a turn); else inconclusive"}
 
 
-def claims(an: dict, alpha: float = 0.05, duration: float | None = None) -> list:
-    """The paper's computational claims with what the study found and a verdict each."""
+def claims(an: dict, alpha: float = 0.05, duration: float | None = None,
+           tracking_error_definition: str = "horizon-end") -> list:
+    """The paper's computational claims with what the study found and a verdict each.
+
+    ``tracking_error_definition`` (a key of :data:`TE_COLUMNS`) picks the per-flight tracking
+    error of the tracking-error claims; each claim's ``definition`` names it (None for the
+    claims about cost of transport or the abdomen).
+    """
+    if tracking_error_definition not in TE_COLUMNS:
+        raise ValueError(f"tracking_error_definition: unknown {tracking_error_definition!r}; "
+                         f"expected one of {', '.join(TE_COLUMNS)}")
     out = []
-    te, cot = an["metrics"][TE], an["metrics"][COT]
+    te_key = TE_COLUMNS[tracking_error_definition]
+    te, cot = an["metrics"][te_key], an["metrics"][COT]
 
     def dunn_p(m):
         return lambda a, b: float(m["dunn"].loc[a, b])
 
-    for key, m, sec in ((TE, te, _RES_TE), (COT, cot, _RES_COT)):
-        kw, pp = m["kruskal"], PAPER[key]
+    for key, m, sec in ((te_key, te, _RES_TE), (COT, cot, _RES_COT)):
+        kw, pp = m["kruskal"], PAPER[TE if key == te_key else key]
         v = "agree" if np.isfinite(kw["p"]) and kw["p"] < alpha else "inconclusive"
         out.append({"claim": f"Kruskal–Wallis across the groups ({stats.METRICS[key].split(' (')[0]})",
                     "section": sec,
@@ -266,7 +280,20 @@ def claims(an: dict, alpha: float = 0.05, duration: float | None = None) -> list
                                    f"{_fmt(mw[(COT, t)]['median_y'])}, P(Bonf.) = "
                                    f"{_fmt(mw[(COT, t)]['p_bonferroni'])}" for t in ("fa", "fs")),
                 "verdict": r["verdict"], "rule": "Mann–Whitney, Bonferroni × 4 treatments"})
+    for c in out:
+        c["definition"] = tracking_error_definition if "tracking error" in c["claim"] else None
     return out
+
+
+def claim_rows(an: dict, alpha: float = 0.05, duration: float | None = None,
+               tracking_error_definition: str = "horizon-end") -> list:
+    """Every claim under the chosen tracking-error definition, then the tracking-error claims
+    again under each other definition the analysis has (docs/decisions.md §D14)."""
+    rows = claims(an, alpha, duration, tracking_error_definition)
+    for name, column in TE_COLUMNS.items():
+        if name != tracking_error_definition and column in an["metrics"]:
+            rows += [c for c in claims(an, alpha, duration, name) if c["definition"]]
+    return rows
 
 
 def _scale(manifest: dict, df) -> dict:
@@ -277,8 +304,19 @@ def _scale(manifest: dict, df) -> dict:
 
     below = [f"{k} {opt.get(k)} < {v}" for k, v in PAPER_SCALE.items()
              if opt.get(k) is not None and opt.get(k) < v]
+    from moth.boxes import control_box
+
+    recorded = manifest.get("study", {}).get("box")
+    boxes = sorted(set(df["box"])) if len(df) and "box" in df else []
+    if recorded is not None:
+        box = control_box(recorded)
+        name, bounds = box.name, box.describe()
+    else:  # a study from before the box was recorded: what its files say
+        name = bounds = " + ".join(boxes) or "not recorded"
     return {"runs": runs, "duration": opt.get("duration"), "samples": opt.get("samples"),
             "screen_steps": opt.get("screen_steps"), "seed": opt.get("seed"),
+            "horizon": opt.get("horizon"), "execute": opt.get("execute"),
+            "steps": opt.get("steps"), "box": name, "box_bounds": bounds,
             "flights_per_group": {g: int(got.get(g, 0)) for g in GROUPS}, "below": below}
 
 
@@ -302,48 +340,90 @@ def _representatives(df, study_dir):
     return reps
 
 
-def write_report(study_dir, alpha: float = 0.05) -> pathlib.Path:
-    """Write ``report.md`` (with figures, ``flights.csv`` and ``report.json``) into ``study_dir``.
+def _check_alpha(alpha, tracking_error_definition):
+    if not (isinstance(alpha, (int, float)) and 0 < alpha < 1):
+        raise ValueError(f"alpha: expected a number in (0, 1), got {alpha!r}")
+    if tracking_error_definition not in TE_COLUMNS:
+        raise ValueError(f"tracking_error_definition: unknown {tracking_error_definition!r}; "
+                         f"expected one of {', '.join(TE_COLUMNS)}")
+
+
+def _load_study(d: pathlib.Path):
+    """(manifest, flight table) of a study folder; every file's seed checked against its place."""
+    from moth.flight import ResultFileError
+    from moth.study.sweep import flight_seed, read_manifest
+
+    manifest = read_manifest(d)
+    df = stats.flight_table(d)
+    if df.empty:
+        raise ValueError(f"{d}: no result files under {d / 'flights'} yet")
+    seed = manifest.get("study", {}).get("seed")
+    if seed is not None:
+        for r in df.itertuples():
+            if str(flight_seed(seed, r.group, r.run)) != r.seed:
+                raise ResultFileError(f"result file {r.path} is not run {r.run} of {r.group} of this "
+                                      f"study (seed {r.seed}, expected "
+                                      f"{flight_seed(seed, r.group, r.run)}); move or remove it")
+    return manifest, df
+
+
+def write_report(study_dir, alpha: float = 0.05, out=None,
+                 tracking_error_definition: str = "horizon-end") -> pathlib.Path:
+    """Write ``report.md`` (with figures, ``flights.csv`` and ``report.json``) for one study.
+
+    Parameters
+    ----------
+    study_dir : path
+        A folder written by ``moth sweep``.
+    alpha : float
+        Significance level, in (0, 1).
+    out : path, optional
+        Where to write; default ``study_dir``.
+    tracking_error_definition : {"horizon-end", "authors-matlab"}
+        The tracking error of Fig. 3 and the per-group table (docs/decisions.md §D14); the
+        claims are given under both definitions whatever this is.
 
     Raises
     ------
     FileNotFoundError
         Not a study folder.
     ValueError
-        A bad α, or a corrupt result file (named; rerun ``moth sweep`` to fly it again).
+        A bad α or definition, or a corrupt or misplaced result file (named; rerun
+        ``moth sweep`` to fly a corrupt one again).
     """
     from moth.io import atomic_write
     from moth.study import figures
-    from moth.study.sweep import read_manifest
 
-    if not (isinstance(alpha, (int, float)) and 0 < alpha < 1):
-        raise ValueError(f"alpha: expected a number in (0, 1), got {alpha!r}")
+    _check_alpha(alpha, tracking_error_definition)
     d = pathlib.Path(study_dir)
-    manifest = read_manifest(d)
-    df = stats.flight_table(d)
-    if df.empty:
-        raise ValueError(f"{d}: no result files under {d / 'flights'} yet")
+    manifest, df = _load_study(d)
+    d = pathlib.Path(out) if out is not None else d
+    d.mkdir(parents=True, exist_ok=True)
+    te_key = TE_COLUMNS[tracking_error_definition]
     atomic_write(d / "flights.csv", lambda tmp: df.to_csv(tmp, index=False))
     an = analyse(df, alpha)
     sc = _scale(manifest, df)
-    cl = claims(an, alpha, sc["duration"])
-    te, cot = an["metrics"][TE], an["metrics"][COT]
+    sc["tracking_error_definition"] = tracking_error_definition
+    cl = claim_rows(an, alpha, sc["duration"], tracking_error_definition)
+    te, cot = an["metrics"][te_key], an["metrics"][COT]
     figs = {"fig3": figures.fig3(df[df["complete"]], te["letters"], cot["letters"],
-                                         d / "fig3.png")}
-    reps = _representatives(df, d)
+                                 d / "fig3.png", te=te_key)}
+    reps = _representatives(df, pathlib.Path(study_dir))
     for ab, name in zip(ABDOMENS, ("figA2_regular.png", "figA3_reduced.png")):
         fl = {g.split("-")[0]: f for g, (f, _) in reps.items() if g.endswith(ab)}
         figs[ab] = figures.timeseries(fl, ab, d / name)
 
-    md = [f"# Simulation study report: {d.name}", ""]
+    md = [f"# Simulation study report: {pathlib.Path(study_dir).name}", ""]
     md += [("Generated by `moth report` from the result files of `moth sweep` "
            f"(`{manifest.get('command', '')}`)."), ""]
     md += ["## Settings", "",
-           _table(["runs per group", "duration [s]", "samples", "screen steps", "study seed",
-                   "moth", "generated hash"],
-                  [[sc["runs"], sc["duration"], sc["samples"], sc["screen_steps"], sc["seed"],
-                    manifest.get("versions", {}).get("moth"),
-                    str(manifest.get("generated_hash", ""))[:12]]]), ""]
+           _table(["control box", "runs per group", "duration [s]", "samples", "screen steps",
+                   "study seed", "moth", "generated hash"],
+                  [[sc["box"], sc["runs"], sc["duration"], sc["samples"], sc["screen_steps"],
+                    sc["seed"], manifest.get("versions", {}).get("moth"),
+                    str(manifest.get("generated_hash", ""))[:12]]]), "",
+           (f"Control box: {sc['box_bounds']} (docs/decisions.md §D7). Tracking error of the "
+            f"tables and Fig. 3: `{tracking_error_definition}` (see Definitions)."), ""]
     if sc["below"]:
         md += [(f"> **Warning: below the paper's scale** ({'; '.join(sc['below'])}; paper: 40 runs "
                "× 10 s × 2500 samples). Verdicts reflect these settings only; with few or short "
@@ -379,7 +459,7 @@ def write_report(study_dir, alpha: float = 0.05) -> pathlib.Path:
             return f"{_fmt(q[1])} [{_fmt(q[0])}, {_fmt(q[2])}]"
 
         s = an["spin"].get(g, {})
-        rows.append([g, len(dd), miqr(TE), te["letters"].get(g, ""), miqr(COT),
+        rows.append([g, len(dd), miqr(te_key), te["letters"].get(g, ""), miqr(COT),
                      cot["letters"].get(g, ""), f"{s.get('full_turn', 0)}/{s.get('n', 0)}",
                      _fmt(s.get("rate_median", math.nan))])
     md += [_table(["group", "flights", "tracking error", "letters", "cost of transport", "letters",
@@ -408,9 +488,11 @@ def write_report(study_dir, alpha: float = 0.05) -> pathlib.Path:
     md += ["## The paper's computational claims", "",
            ("Verdict rule: see `moth.study.report` (agree: every pairwise statement shown at α; "
            "disagree: one contradicted; inconclusive: otherwise)."), ""]
-    md += [_table(["claim", "paper (section: quote)", "this study", "verdict"],
-                  [[c["claim"], f"{c['section']}: “{c['quote']}”", c["found"], f"**{c['verdict']}**"]
-                   for c in cl]), ""]
+    md += [("The tracking-error claims are given under both definitions (column "
+            "“tracking error”; docs/decisions.md §D14)."), ""]
+    md += [_table(["claim", "tracking error", "paper (section: quote)", "this study", "verdict"],
+                  [[c["claim"], c["definition"] or "—", f"{c['section']}: “{c['quote']}”",
+                    c["found"], f"**{c['verdict']}**"] for c in cl]), ""]
 
     md += ["## Regular vs reduced abdomen (Mann–Whitney, two-sided)", "", _table(
         ["metric", "treatment", "median regular", "median reduced", "U", "P", "P × 4 (Bonferroni)"],
@@ -419,14 +501,15 @@ def write_report(study_dir, alpha: float = 0.05) -> pathlib.Path:
          for (v, t), r in an["mannwhitney"].items()]), ""]
 
     md += ["## Dunn's test, Bonferroni-adjusted P", ""]
-    for k in (TE, COT):
-        p = te["dunn"] if k == TE else cot["dunn"]
+    for k in (te_key, COT):
+        p = an["metrics"][k]["dunn"]
         gs = an["groups"]
         md += [f"**{stats.METRICS[k]}**", "",
                _table([""] + gs, [[a] + [_fmt(p.loc[a, b]) for b in gs] for a in gs]), ""]
 
     md += ["## Definitions", "",
-           ("- Tracking error: eq. 4 per 20 ms interval; cost of transport: eq. 6 per interval "
+           *[f"- Tracking error `{k}`: {v}." for k, v in TRACKING_ERROR_DEFINITIONS.items()],
+           ("- Cost of transport: eq. 6 per interval "
            "(intervals with |Δr| = 0 are infinite and left out of the per-flight mean and median; "
            "the CoT mean is sensitive to near-zero displacements, hence the medians in "
            "`flights.csv` and the tables above)."),
@@ -442,3 +525,127 @@ def write_report(study_dir, alpha: float = 0.05) -> pathlib.Path:
     atomic_write(d / "report.json",
                  lambda tmp: tmp.write_text(json.dumps(json_safe(js), indent=1, allow_nan=False)))
     return d / "report.md"
+
+
+#: Settings compared between studies (:func:`write_comparison`), with their labels.
+_COMPARED = (("box", "control box"), ("box_bounds", "control box bounds"),
+             ("runs", "runs per group"), ("duration", "duration [s]"), ("samples", "samples"),
+             ("screen_steps", "screen steps"), ("horizon", "horizon [s]"),
+             ("execute", "executed fraction"), ("steps", "steps per horizon"),
+             ("seed", "study seed"), ("moth", "moth version"), ("generated_hash", "generated hash"),
+             ("tracking_error_definition", "tracking-error definition (Fig. 3, medians)"),
+             ("flights", "complete flights"))
+
+
+def write_comparison(study_dirs, out, alpha: float = 0.05,
+                     tracking_error_definition: str = "horizon-end") -> pathlib.Path:
+    """Compare studies: ``out/report.md`` with the paper's claims, one verdict column per study.
+
+    Writes ``out/report.md``, ``out/report.json`` and ``out/fig3_compare.png`` (Fig. 3 of
+    every study side by side). The report holds: the settings of each study and the ones
+    that differ; each claim (tracking-error claims under both definitions, §D14) as a row
+    with one verdict per study and the differing settings; the per-group medians side by side.
+
+    Parameters
+    ----------
+    study_dirs : sequence of paths
+        Two or more folders written by ``moth sweep``.
+    out : path
+        Output folder (created).
+    alpha : float
+        Significance level, in (0, 1).
+    tracking_error_definition : {"horizon-end", "authors-matlab"}
+        The tracking error of the figure; the tables give both.
+
+    Raises
+    ------
+    FileNotFoundError, ValueError
+        As :func:`write_report`, for any study; fewer than two studies.
+    """
+    from moth.io import atomic_write
+    from moth.study import figures
+
+    _check_alpha(alpha, tracking_error_definition)
+    dirs = [pathlib.Path(p) for p in study_dirs]
+    if len(dirs) < 2:
+        raise ValueError("write_comparison: expected two or more study folders")
+    labels = [p.name or str(p) for p in dirs]
+    if len(set(labels)) < len(labels):
+        labels = [str(p) for p in dirs]
+    te_key = TE_COLUMNS[tracking_error_definition]
+    studies = []
+    for label, d in zip(labels, dirs):
+        manifest, df = _load_study(d)
+        an = analyse(df, alpha)
+        sc = _scale(manifest, df)
+        sc.update(moth=manifest.get("versions", {}).get("moth"),
+                  generated_hash=str(manifest.get("generated_hash", ""))[:12],
+                  tracking_error_definition=tracking_error_definition,
+                  flights=int(df["complete"].sum()))
+        studies.append({"label": label, "dir": str(d), "df": df, "an": an, "settings": sc,
+                        "claims": claim_rows(an, alpha, sc["duration"], tracking_error_definition)})
+    differ = [name for key, name in _COMPARED
+              if len({json.dumps(s["settings"].get(key), sort_keys=True) for s in studies}) > 1]
+    differ_text = ", ".join(differ) or "none"
+
+    out = pathlib.Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    fig = figures.fig3_compare(
+        [(s["label"], s["df"][s["df"]["complete"]], s["an"]["metrics"][te_key]["letters"],
+          s["an"]["metrics"][COT]["letters"]) for s in studies], out / "fig3_compare.png", te=te_key)
+
+    md = [f"# Comparison of {len(studies)} simulation studies", "",
+          "Generated by `moth report` from: " + ", ".join(f"`{s['dir']}`" for s in studies) + ".",
+          "", "## Settings", ""]
+    md += [_table(["setting"] + labels,
+                  [[name] + [str(s["settings"].get(key)) for s in studies]
+                   for key, name in _COMPARED]), "",
+           f"**Settings that differ:** {differ_text}.", ""]
+    below = [f"{s['label']} ({'; '.join(s['settings']['below'])})" for s in studies
+             if s["settings"]["below"]]
+    if below:
+        md += [(f"> **Below the paper's scale:** {', '.join(below)}; paper: 40 runs × 10 s × "
+                "2500 samples. Verdicts reflect those settings only."), ""]
+    md += ["## The paper's computational claims", "",
+           ("One verdict per study (rule: `moth.study.report`; agree: every pairwise statement "
+            f"shown at α = {alpha}; disagree: one contradicted; inconclusive: otherwise). The "
+            "tracking-error claims are given under both definitions (docs/decisions.md §D14)."), ""]
+    rows = []
+    for i, c in enumerate(studies[0]["claims"]):
+        verdicts = [f"**{s['claims'][i]['verdict']}**" for s in studies]
+        rows.append([c["claim"], c["definition"] or "—", f"{c['section']}: “{c['quote']}”",
+                     *verdicts, differ_text])
+    md += [_table(["claim", "tracking error", "paper (section: quote)",
+                   *[f"verdict: {lab}" for lab in labels], "settings that differ"], rows), ""]
+    md += ["## Fig. 3 side by side", "", "![Fig. 3, side by side](fig3_compare.png)", "",
+           (f"Per-flight tracking error (`{tracking_error_definition}`, top) and cost of transport "
+            "(bottom), one column per study; each panel has its own y axis (compare the numbers "
+            "in the medians table below); letters from each study's own Dunn test."), ""]
+    md += ["## Per-group medians side by side", "",
+           ("Median across complete flights of the per-flight mean; n = complete flights. "
+            "TE: tracking error by definition; CoT: cost of transport."), ""]
+    cols = [("n", None), ("TE horizon-end", TE), ("TE authors-matlab", TE_COLUMNS["authors-matlab"]),
+            ("CoT", COT)]
+    header = ["group"] + [f"{name}: {s['label']}" for name, _ in cols for s in studies]
+    med_rows, medians = [], {}
+    for g in GROUPS:
+        row = [g]
+        for name, key in cols:
+            for s in studies:
+                ok = s["df"][(s["df"]["group"] == g) & s["df"]["complete"]]
+                if key is None:
+                    row.append(len(ok))
+                    continue
+                m = s["an"]["metrics"].get(key, {}).get("medians", {}).get(g, math.nan)
+                medians.setdefault(s["label"], {}).setdefault(key, {})[g] = m
+                row.append(_fmt(m))
+        med_rows.append(row)
+    md += [_table(header, med_rows), ""]
+    text = "\n".join(md)
+    atomic_write(out / "report.md", lambda tmp: tmp.write_text(text))
+    js = {"studies": [{"label": s["label"], "dir": s["dir"], "settings": s["settings"],
+                       "claims": s["claims"]} for s in studies],
+          "differ": differ, "medians": medians, "figures": {"fig3_compare": str(fig)}}
+    atomic_write(out / "report.json",
+                 lambda tmp: tmp.write_text(json.dumps(json_safe(js), indent=1, allow_nan=False)))
+    return out / "report.md"

@@ -43,11 +43,16 @@ METRICS = {
     "tracking_error_median": "median non-dimensional tracking error (eq. 4)",
     "cost_of_transport_mean": "mean cost of transport (eq. 6, finite intervals)",
     "cost_of_transport_median": "median cost of transport (eq. 6, finite intervals)",
+    "tracking_error_authors_mean": "mean non-dimensional tracking error, authors-matlab definition "
+                                   "(executed trajectory; docs/decisions.md §D14)",
+    "tracking_error_authors_median": "median non-dimensional tracking error, authors-matlab "
+                                     "definition",
 }
 
 
 #: Columns of :func:`flight_table`.
-COLUMNS = ["group", "treatment", "abdomen", "run", "seed", "complete", "replans", "flight_time_s",
+COLUMNS = ["group", "treatment", "abdomen", "run", "seed", "box", "complete", "replans",
+           "flight_time_s",
            *METRICS, "cost_of_transport_nonfinite", "abdomen_turns", "abdomen_full_turn",
            "abdomen_rate_rad_s", "wall_time_s", "path"]
 
@@ -83,6 +88,7 @@ def flight_row(flight, run: int | None = None, path=None) -> dict:
     sp = spin(flight.times, flight.states[:, 3])
     return {"group": flight.params.group, "treatment": flight.params.treatment,
             "abdomen": flight.params.abdomen, "run": run, "seed": str(flight.seed),
+            "box": flight.box.name,
             "complete": bool(flight.complete), "replans": s["replans"],
             "flight_time_s": float(flight.times[-1] - flight.times[0]),
             **{k: s[k] for k in METRICS}, "cost_of_transport_nonfinite": s[
@@ -102,12 +108,18 @@ def _flight_files(study_dir):
 
 
 def _load(path):
-    from moth.flight import load_flight
+    """The flight of a study's result file; refused if its group is not its folder's."""
+    from moth.flight import ResultFileError, load_flight
 
     try:
-        return load_flight(path)
+        flight = load_flight(path)
     except ValueError as exc:
         raise type(exc)(f"{exc}; run the same `moth sweep` again to fly it again") from None
+    if flight.params.group != path.parent.name:
+        raise ResultFileError(f"result file {path} records group {flight.params.group} but lies in "
+                              f"the folder of {path.parent.name}; move or remove it (it is not "
+                              "counted as a flight of either group)")
+    return flight
 
 
 def flight_table(study_dir):
@@ -122,7 +134,8 @@ def flight_table(study_dir):
     FileNotFoundError
         No ``flights`` folder.
     moth.flight.ResultFileError
-        A truncated or corrupt result file (named; ``moth sweep`` flies it again).
+        A truncated or corrupt result file (named; ``moth sweep`` flies it again), or a
+        file whose recorded group is not its folder's (named: it is not counted).
     """
     import pandas as pd
 

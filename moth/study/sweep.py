@@ -20,10 +20,14 @@ Resume
 ------
 Running the same study again skips every flight whose file loads and matches
 its group and seed. Files are written by the coordinating process only, each
-atomically (a temporary file, then a rename), so a crash or ``kill -9`` loses
-only the flights in progress; leftover temporary files are removed. A file that
-is truncated, corrupt or belongs to another flight is reported by name and
-flown again. A flight that fails (every sample of a re-plan diverged,
+atomically (a temporary file, then a rename; :mod:`moth.io`), so a crash or
+``kill -9`` loses only the flights in progress; their leftover temporary files
+(:func:`moth.io.temporary_glob`) are removed. A file that is truncated, corrupt
+or belongs to another flight is reported by name and flown again. A resume is
+refused, naming the difference, if the manifest records other settings, and
+also, with or without a manifest, if a kept file records other controller
+settings or another control box (:func:`check_settings`): nothing flown under
+other settings is kept or overwritten. A flight that fails (every sample of a re-plan diverged,
 :class:`moth.control.FlightError`) is saved with ``complete = False`` and
 counted; it is not retried.
 
@@ -31,7 +35,9 @@ Parallelism
 -----------
 ``workers == 1`` flies in this process. Otherwise a local process pool
 (``spawn`` context) flies ``workers`` flights at a time, each worker with one
-numba thread, so workers × threads stays within the cores. ``dask="local"``
+numba thread, so workers × threads stays within the cores. Each pool worker
+watches its parent and exits if the parent dies (a ``kill -9`` of the sweep
+leaves no orphaned workers flying on). ``dask="local"``
 starts a :class:`distributed.LocalCluster` (processes, one thread each) and
 ``dask="tcp://host:port"`` uses a running scheduler. Workers return the flight
 to the coordinator, which writes it: remote Dask workers need no shared disk.
@@ -58,6 +64,7 @@ __all__ = [
     "STUDY_KEYS",
     "SweepResult",
     "Task",
+    "check_settings",
     "flight_path",
     "flight_seed",
     "plan",
@@ -69,7 +76,7 @@ __all__ = [
 PAPER_SCALE = {"runs": 40, "duration": 10.0, "samples": 2500}
 #: Options that must not change between a study and its resumption (they change the flights).
 STUDY_KEYS = ("seed", "duration", "samples", "screen_steps", "horizon", "execute", "refine",
-              "steps", "generated_hash")
+              "steps", "box", "generated_hash")
 _FORMAT = "moth-sweep/1"
 
 
@@ -203,12 +210,61 @@ def _check_resume(out, study: dict) -> dict | None:
     if not path.exists():
         return None
     old = read_manifest(out)
-    diffs = [f"{k}: {old['study'].get(k)!r} there, {study[k]!r} now" for k in STUDY_KEYS
+    diffs = [_difference(k, old.get("study", {}).get(k), study[k]) for k in STUDY_KEYS
              if old.get("study", {}).get(k) != study[k]]
     if diffs:
         raise ValueError(f"{path} records a study with other settings ({'; '.join(diffs)}); "
                          "use the same options to resume, or another output folder")
     return old
+
+
+def _difference(key, there, now) -> str:
+    """``key: <there> there, <now> now``; control boxes by name and bounds."""
+    if key == "box":
+        from moth.boxes import control_box
+
+        def show(b):
+            return "not recorded" if b is None else control_box(b).describe()
+        return f"box: {show(there)} there, {show(now)} now"
+    return f"{key}: {there!r} there, {now!r} now"
+
+
+def check_settings(recorded: dict, fly_kwargs: dict) -> list:
+    """Differences between a result file's recorded settings and the study's ``fly`` options.
+
+    Parameters
+    ----------
+    recorded : dict
+        ``Flight.settings`` as read from the file.
+    fly_kwargs : dict
+        The options the sweep passes to :func:`moth.control.fly` (``box`` a ControlBox);
+        an option that is None (left to ``fly``'s default) is not compared.
+
+    Returns
+    -------
+    list of str
+        One ``key: <file> there, <study> now`` per difference; empty if they agree.
+    """
+    from moth.boxes import control_box
+
+    diffs = []
+    for key, want in sorted(fly_kwargs.items()):
+        if want is None:
+            continue
+        got = recorded.get(key)
+        if key == "box":
+            try:
+                same = got is not None and control_box(got).bounds() == want.bounds()
+            except ValueError:
+                same = False
+            if not same:
+                diffs.append(_difference("box", got, want.as_dict()))
+            continue
+        if key == "refine" and "samples" in fly_kwargs:
+            want = min(int(want), int(fly_kwargs["samples"]))  # as fly records it
+        if got != want:
+            diffs.append(f"{key}: {got!r} there, {want!r} now")
+    return diffs
 
 
 # -- flying -------------------------------------------------------------------
@@ -219,10 +275,23 @@ def plan(groups, runs: int, seed: int, fly_kwargs: dict) -> list:
     return [Task(g, r, flight_seed(seed, g, r), kw) for r in range(runs) for g in groups]
 
 
-def _init_worker() -> None:
+def _init_worker(parent_pid: int | None = None) -> None:
+    """Set one numba thread; with ``parent_pid``, exit as soon as that parent is gone."""
     from moth.integrate import set_threads
 
+    if parent_pid is not None:
+        import threading
+
+        threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True,
+                         name="moth-watch-parent").start()
     set_threads(1)
+
+
+def _watch_parent(parent_pid: int, every: float = 0.2) -> None:
+    """Exit this worker process when its parent dies (it is re-parented: getppid changes)."""
+    while os.getppid() == parent_pid:
+        time.sleep(every)
+    os._exit(1)
 
 
 def fly_task(task: Task, single_thread: bool = True):
@@ -241,15 +310,18 @@ def fly_task(task: Task, single_thread: bool = True):
     return task, flight, SOURCE_HASH
 
 
-def _existing(out, tasks, log):
-    """Split tasks into done (file loads and matches) and todo; report bad files by name."""
-    from moth.flight import ResultFileError, load_flight
+def _existing(out, tasks, fly_kwargs, log):
+    """Split tasks into done (file loads and matches) and todo; report bad files by name.
 
-    done, todo, rerun, failed = [], [], [], 0
+    Raises ValueError (naming the files) if a kept file records other settings.
+    """
+    from moth.flight import ResultFileError, load_flight
+    from moth.io import remove_temporaries
+
+    done, todo, rerun, failed, other = [], [], [], 0, []
     for t in tasks:
         path = flight_path(out, t.group, t.run)
-        for tmp in path.parent.glob(f".{path.name}.*.tmp"):
-            tmp.unlink(missing_ok=True)  # left by a killed sweep: never a result
+        remove_temporaries(path)  # left by a killed sweep: never a result
         if not path.exists():
             todo.append(t)
             continue
@@ -266,8 +338,17 @@ def _existing(out, tasks, log):
             rerun.append(str(path))
             todo.append(t)
             continue
+        diffs = check_settings(f.settings, fly_kwargs)
+        if diffs:
+            other.append(f"{path} ({'; '.join(diffs)})")
+            continue
         done.append(t)
         failed += not f.complete
+    if other:
+        more = f"; and {len(other) - 3} more" if len(other) > 3 else ""
+        raise ValueError(f"{len(other)} result file(s) in {out} were flown with other settings: "
+                         f"{'; '.join(other[:3])}{more}. Use the same options to resume, or "
+                         "another output folder (nothing was changed)")
     return done, todo, rerun, failed
 
 
@@ -285,7 +366,7 @@ def _executor(workers: int, dask):
         import multiprocessing as mp
 
         ex = cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
-                                    initializer=_init_worker)
+                                    initializer=_init_worker, initargs=(os.getpid(),))
         try:
             yield (lambda t: ex.submit(fly_task, t)), cf.as_completed
         finally:
@@ -352,7 +433,7 @@ def _acquire_lock(path: pathlib.Path, out):
 def run_sweep(out, runs: int = 40, duration: float = 10.0, samples: int = 2500, groups=None,
               workers: int | None = None, dask: str | None = None, seed: int = 0,
               screen_steps: int | None = None, horizon: float = 0.02, execute: float = 0.25,
-              refine: int = 8, steps: int | None = None, progress: bool = True,
+              refine: int = 8, steps: int | None = None, box=None, progress: bool = True,
               command: str | None = None, log=None) -> SweepResult:
     """Fly (or resume) the study into ``out``.
 
@@ -378,6 +459,10 @@ def run_sweep(out, runs: int = 40, duration: float = 10.0, samples: int = 2500, 
         Screening steps per horizon; default :data:`moth.integrate.SCREEN_STEPS`.
     horizon, execute, refine, steps
         Passed to :func:`moth.control.fly`.
+    box : str or moth.boxes.ControlBox, optional
+        Control box: a preset name (``"paper-text"``, the default, or ``"authors-code"``)
+        or a box (:func:`moth.boxes.control_box`); recorded in the manifest and in every
+        result file, and part of the study's settings (docs/decisions.md §D7).
     progress : bool
         Show progress on stderr (flights done / total, with ETA): a tqdm bar on a
         terminal, plain lines otherwise (:func:`moth.progress.progress`).
@@ -393,13 +478,16 @@ def run_sweep(out, runs: int = 40, duration: float = 10.0, samples: int = 2500, 
     Raises
     ------
     ValueError
-        Unknown group, runs ≤ 0, a bad option, an unwritable output folder, a study
-        in ``out`` with other settings, another sweep running in ``out``.
+        Unknown group, runs ≤ 0, a bad option or box, an unwritable output folder, a study
+        in ``out`` with other settings (in its manifest or in a result file), another
+        sweep running in ``out``.
     """
+    from moth.boxes import control_box
     from moth.generated import SOURCE_HASH
     from moth.integrate import SCREEN_STEPS
 
     t0 = time.perf_counter()
+    box = control_box(box)
     log = log or (lambda msg: print(msg, file=sys.stderr))
     groups = _groups(groups)
     if workers is None:
@@ -413,7 +501,8 @@ def run_sweep(out, runs: int = 40, duration: float = 10.0, samples: int = 2500, 
     lock = _acquire_lock(out / ".sweep.lock", out)
     try:
         return _sweep(out, groups, runs, duration, samples, workers, dask, seed, screen_steps,
-                      horizon, execute, refine, steps, progress, command, log, t0, SOURCE_HASH)
+                      horizon, execute, refine, steps, box, progress, command, log, t0,
+                      SOURCE_HASH)
     finally:
         # Unlinked while still locked: a sweep that opened this file meanwhile finds it
         # unlinked once it gets the lock and retries on a fresh one (_acquire_lock).
@@ -423,18 +512,23 @@ def run_sweep(out, runs: int = 40, duration: float = 10.0, samples: int = 2500, 
 
 
 def _sweep(out, groups, runs, duration, samples, workers, dask, seed, screen_steps, horizon,
-           execute, refine, steps, progress, command, log, t0, source_hash):
+           execute, refine, steps, box, progress, command, log, t0, source_hash):
     fly_kwargs = {"duration": duration, "samples": samples, "horizon": float(horizon),
                   "execute": float(execute), "screen_steps": screen_steps, "refine": int(refine),
-                  "steps": steps}
+                  "steps": steps, "box": box}
     study = {"seed": seed, **{k: fly_kwargs[k] for k in STUDY_KEYS if k in fly_kwargs},
-             "generated_hash": source_hash}
+             "box": box.as_dict(), "generated_hash": source_hash}
+    from moth.io import remove_temporaries
+
+    remove_temporaries(out / "manifest.json")
     old = _check_resume(out, study)
+    tasks = plan(groups, runs, seed, fly_kwargs)
+    done, todo, rerun, failed = _existing(out, tasks, fly_kwargs, log)
     manifest = {
         "format": _FORMAT,
         "command": command if command is not None else " ".join(["moth"] + sys.argv[1:]),
         "options": {"runs": runs, "groups": groups, "workers": workers, "dask": dask,
-                    **fly_kwargs, "seed": seed},
+                    **fly_kwargs, "box": box.as_dict(), "seed": seed},
         "study": study,
         "versions": _versions(),
         "generated_hash": source_hash,
@@ -448,9 +542,6 @@ def _sweep(out, groups, runs, duration, samples, workers, dask, seed, screen_ste
     _write_manifest(out, manifest)
 
     from moth.flight import save_flight
-
-    tasks = plan(groups, runs, seed, fly_kwargs)
-    done, todo, rerun, failed = _existing(out, tasks, log)
     from moth.progress import progress as make_progress
 
     bar = make_progress(len(tasks), "sweep", unit="flight", initial=len(done), enabled=progress)
