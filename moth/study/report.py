@@ -361,7 +361,7 @@ def _load_study(d: pathlib.Path):
     if seed is not None:
         for r in df.itertuples():
             if str(flight_seed(seed, r.group, r.run)) != r.seed:
-                raise ResultFileError(f"result file {r.path} is not run {r.run} of {r.group} of this "
+                raise ResultFileError(f"result file {d / r.path} is not run {r.run} of {r.group} of this "
                                       f"study (seed {r.seed}, expected "
                                       f"{flight_seed(seed, r.group, r.run)}); move or remove it")
     return manifest, df
