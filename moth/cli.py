@@ -33,10 +33,21 @@ class UserError(Exception):
     """An error caused by the user's input; printed without a traceback."""
 
 
+#: Exit status of a bad input (argparse's), and of an unexpected internal error.
+EXIT_USAGE, EXIT_INTERNAL = 2, 70
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors: ``moth fly: error: ... (see moth fly --help)``."""
+
+    def error(self, message):
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     from moth import __version__
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="moth",
         description="Derive, simulate and analyse the two-body hawkmoth flight model.",
     )
@@ -51,16 +62,44 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one ``moth`` command.
+
+    Returns
+    -------
+    int
+        0 on success, the command's own status (e.g. 1 for a failed flight),
+        2 for a bad input (one line on stderr naming the field or file), 130 on
+        Ctrl-C and 70 for an unexpected internal error (one line; set
+        ``MOTH_DEBUG=1`` for the traceback).
+    """
+    import os
+
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "_run", None):
         parser.print_help()
-        return 2
+        return EXIT_USAGE
     try:
         return int(args._run(args) or 0)
-    except (ValueError, FileNotFoundError, UserError) as exc:
-        print(f"moth {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+    except (ValueError, OSError, UserError) as exc:  # OSError: missing, unreadable, unwritable
+        print(f"moth {args.command}: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"moth {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:
+        if os.environ.get("MOTH_DEBUG"):
+            raise
+        print(f"moth {args.command}: internal error: {type(exc).__name__}: {_one_line(exc)} "
+              "(a bug: please report it; MOTH_DEBUG=1 shows the traceback)", file=sys.stderr)
+        return EXIT_INTERNAL
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc) or type(exc).__name__
+    if isinstance(exc, OSError) and exc.filename is not None and str(exc.filename) not in text:
+        text = f"{exc.filename}: {text}"
+    return " ".join(text.split())
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -39,7 +39,7 @@ import time
 import numpy as np
 
 from moth import goal as goal_mod
-from moth import metrics
+from moth import metrics, validate
 from moth.boxes import PRESETS, ControlBox, control_box
 from moth.flight import Flight
 from moth.integrate import DEFAULT_STEPS, SCREEN_JAC_EVERY, SCREEN_STEPS, rollout
@@ -147,8 +147,8 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
     FlightError
         If every sample of a re-plan diverged; ``.flight`` has the flight so far.
     """
-    if not isinstance(params, Params):
-        raise ValueError("params: expected a moth.model.Params from moth.model.params()")
+    validate.flight_arguments(params, duration, samples, horizon, execute, seed, weights,
+                              screen_steps, y0, box, steps)
     box = control_box(box)
     if weights is not None:
         unknown = set(weights) - set(_W_INDEX)
