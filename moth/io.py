@@ -13,8 +13,8 @@ import os
 import pathlib
 import tempfile
 
-__all__ = ["ResultFileError", "atomic_output", "atomic_write", "json_safe",
-           "remove_temporaries", "temporary_glob"]
+__all__ = ["OUTPUTS_LISTING", "ResultFileError", "atomic_output", "atomic_write", "json_safe",
+           "output_folder", "read_table", "remove_temporaries", "temporary_glob"]
 
 #: Marks a temporary file of :func:`atomic_output`: ``.<name>.<random>.tmp<suffix>``.
 _TMP_MARK = ".tmp"
@@ -110,3 +110,76 @@ def json_safe(obj):
     if isinstance(obj, float):
         return obj if math.isfinite(obj) else None
     return obj
+
+
+def read_table(path, what: str = "CSV table", **kwargs):
+    """Read a CSV with :func:`pandas.read_csv`; a missing, empty, binary or malformed file is named.
+
+    Parameters
+    ----------
+    path : path
+    what : str
+        What the file should be, for the message (e.g. ``"scores CSV"``).
+    **kwargs
+        Passed to :func:`pandas.read_csv`.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``path`` does not exist.
+    ValueError
+        ``"{path}: not a readable {what} (...)"`` for a folder, an empty, binary or malformed file.
+    """
+    import pandas as pd
+
+    path = pathlib.Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: does not exist; expected a {what}")
+    if path.is_dir():
+        raise ValueError(f"{path}: is a folder; expected a {what}")
+    try:
+        return pd.read_csv(path, **kwargs)
+    except (UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError, ValueError) as exc:
+        raise ValueError(f"{path}: not a readable {what} ({' '.join(str(exc).split())})") from None
+
+
+#: The listing of the files a command wrote into an output folder (see :func:`output_folder`).
+OUTPUTS_LISTING = ".moth-outputs.json"
+
+
+@contextlib.contextmanager
+def output_folder(folder):
+    """Write a command's set of result files into ``folder`` as one set.
+
+    Yields a staging folder (hidden, inside ``folder``) to write the files
+    into by name. On success every staged file replaces its namesake in
+    ``folder`` (:func:`os.replace`), files that the previous run listed in
+    ``folder/.moth-outputs.json`` but this run did not write are removed, and
+    the listing is rewritten: a rerun leaves no stale result beside the new
+    ones. Files the listing does not name (the user's own) are never touched.
+    On error the staging folder is removed and ``folder`` is left as it was.
+    """
+    import json
+    import shutil
+
+    folder = pathlib.Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    stage = pathlib.Path(tempfile.mkdtemp(prefix=".staging-", dir=folder))
+    try:
+        yield stage
+        listing = folder / OUTPUTS_LISTING
+        try:
+            previous = set(json.loads(listing.read_text())["files"])
+        except (OSError, ValueError, KeyError, TypeError):
+            previous = set()
+        written = sorted(p.name for p in stage.iterdir() if p.is_file())
+        for name in written:
+            os.chmod(stage / name, 0o666 & ~_umask())
+            os.replace(stage / name, folder / name)
+        for name in sorted(previous - set(written)):
+            if pathlib.Path(name).name == name:  # a plain file name, never a path elsewhere
+                (folder / name).unlink(missing_ok=True)
+        text = json.dumps({"files": written}, indent=1) + "\n"
+        atomic_write(listing, lambda tmp: tmp.write_text(text))
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)

@@ -49,19 +49,18 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from moth import integrate
+    import numba
+
+    from moth import integrate, validate
     from moth.control import FlightError, control_box, fly
     from moth.flight import save_flight
     from moth.model import params
 
     p = params(args.treatment, args.abdomen, toml=args.params)
     if args.out is not None:
-        out = pathlib.Path(args.out)
-        if out.exists() and out.is_dir():
-            raise ValueError(f"--out: {out} is a folder; expected a file name such as flight.nc")
+        validate.output_file("--out", args.out)
     if args.threads is not None:
-        if args.threads < 1:
-            raise ValueError(f"--threads: expected ≥ 1, got {args.threads}")
+        validate.integer("--threads", args.threads, low=1, high=numba.config.NUMBA_NUM_THREADS)
         integrate.set_threads(args.threads)
     box = control_box(args.box, tau_abdo=args.tau_abdo, tau_wing=args.tau_wing, F=args.force)
     screen = integrate.SCREEN_STEPS if args.screen_steps is None else (args.screen_steps or None)

@@ -47,13 +47,15 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     import json
 
-    from moth import modal
+    from moth import modal, validate
     from moth.modal.figures import write_figures
     from moth.modal.text import format_report
     from moth.model import params
     from moth.units import parse_angle
 
     theta, phi = parse_angle("theta", args.theta), parse_angle("phi", args.phi)
+    if args.plot is not None:
+        validate.output_dir("--plot", args.plot)
     p = params(args.treatment, args.abdomen, inertia_formula=args.inertia)
     k_conv = "consistent" if args.consistent_k else "partial"
     rep = modal.report(p, theta, phi, thrust=args.thrust, k_convention=k_conv)

@@ -18,12 +18,14 @@ def add_arguments(p):
 
 
 def run(args) -> int:
+    from moth import validate
     from moth.flight import load_flight
     from moth.io import atomic_write
     from moth.plots import flight_panels
 
+    validate.input_path("FILE", args.file)
+    out = validate.output_file("--out", args.out or args.file.with_suffix(".png"))
     flight = load_flight(args.file)
-    out = args.out or args.file.with_suffix(".png")
     fig = flight_panels(flight)
     atomic_write(out, lambda tmp: fig.savefig(tmp, dpi=120, format="png"))
     print(f"wrote {out}")

@@ -28,8 +28,13 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
+    from moth import validate
     from moth.study.report import write_comparison, write_report
 
+    for d in args.dirs:
+        validate.input_path("DIR", d, kind="folder")
+    if args.out is not None:
+        validate.output_dir("--out", args.out)
     if len(args.dirs) == 1:
         path = write_report(args.dirs[0], alpha=args.alpha, out=args.out,
                             tracking_error_definition=args.tracking_error)

@@ -6,8 +6,11 @@ DIR holds ``trials.csv`` (columns ``file``, ``frequency_hz``, optionally
 kappa = Re(T/Theta) + I w^2 (and eta = Im(T/Theta)/w); all trials are fitted
 by a second-degree polynomial in driving frequency whose value at 0 Hz is
 reported with a 95 % confidence interval. With a ``specimen`` column each
-specimen is also fitted on its own. ``--out`` writes ``trials.csv``,
-``fit.json`` and ``kappa.png``.
+specimen is also fitted on its own. A trial whose angle or torque has no
+clear component at its driving frequency (constant, or a signal-to-noise
+ratio below 10: the fitted sinusoid's power over the rest) is refused, named
+and left out of the fit. ``--out`` writes ``trials.csv`` (every trial, with
+``used`` and ``refused``), ``fit.json`` and ``kappa.png``.
 """
 
 from __future__ import annotations
@@ -31,30 +34,33 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     import json
-    from pathlib import Path
 
+    from moth import validate
     from moth.experiment.stiffness import ABDOMEN_INERTIA, analyse_directory, plot_fit, summarise
-    from moth.io import atomic_output
+    from moth.io import output_folder
 
-    inertia = ABDOMEN_INERTIA if args.inertia is None else args.inertia
-    if not inertia >= 0:
-        raise ValueError(f"--inertia must be non-negative, got {args.inertia}")
-    table, fit = analyse_directory(args.directory, inertia=inertia, degree=args.degree)
-    result = summarise(table, fit, inertia, args.degree)
-    if args.out:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        with atomic_output(out / "trials.csv") as tmp:
-            table.to_csv(tmp, index=False)
-        with atomic_output(out / "fit.json") as tmp:
-            tmp.write_text(json.dumps(result, indent=2))
-        with atomic_output(out / "kappa.png") as tmp:
-            plot_fit(table, fit).savefig(tmp, dpi=120)
+    validate.input_path("DIR", args.directory, kind="folder")
+    inertia = ABDOMEN_INERTIA if args.inertia is None else validate.number(
+        "--inertia", args.inertia, low=0, unit="g*cm^2")
+    degree = validate.integer("--degree", args.degree, low=0, high=10)
+    if args.out is not None:
+        validate.output_dir("--out", args.out)
+    table, fit = analyse_directory(args.directory, inertia=inertia, degree=degree)
+    result = summarise(table, fit, inertia, degree)
+    if args.out is not None:
+        with output_folder(args.out) as tmp:
+            table.to_csv(tmp / "trials.csv", index=False)
+            (tmp / "fit.json").write_text(json.dumps(result, indent=2))
+            plot_fit(table, fit).savefig(tmp / "kappa.png", dpi=120)
     if args.json:
         print(json.dumps(result, indent=2))
     else:
         lo, hi = fit.ci
-        print(f"{len(table)} trials, I = {inertia:.4g} g*cm^2")
+        print(f"{result['trials']} trials used, {result['trials_refused']} refused "
+              f"(signal-to-noise < {result['snr_min']:g} at the driving frequency), "
+              f"I = {inertia:.4g} g*cm^2")
+        for r in result["refused"]:
+            print(f"  refused {r['file']}: {r['reason']}")
         print(f"kappa(0 Hz) = {fit.kappa:.6g} dyn*cm/rad "
               f"({fit.confidence:.0%} CI {lo:.6g} .. {hi:.6g}; degree {fit.degree}, dof {fit.dof})")
         spec = result["per_specimen"]

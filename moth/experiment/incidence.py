@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from moth.validate import count
+
 __all__ = ["IncidenceResult", "incidence", "parse_count"]
 
 
@@ -123,9 +125,16 @@ def incidence(counts, yates: bool = False, fisher: bool = False) -> IncidenceRes
             yes, total = item
         except (TypeError, ValueError):
             raise ValueError(f"count {item!r} is not a (yes, total) pair") from None
-        if int(yes) != yes or int(total) != total or not 0 <= yes <= total or total == 0:
-            raise ValueError(f"count {yes}/{total}: need integers with 0 <= yes <= total, total > 0")
-        rows.append((int(yes), int(total) - int(yes)))
+        try:
+            total = count("total", total)
+            yes = count("yes", yes, high=total)
+        except ValueError:
+            raise ValueError(f"count {yes}/{total}: expected integers with 0 <= yes <= total, "
+                             "0 < total <= 1e15") from None
+        if total == 0:
+            raise ValueError(f"count {yes}/{total}: expected integers with 0 <= yes <= total, "
+                             "0 < total <= 1e15")
+        rows.append((yes, total - yes))
     if len(rows) < 2:
         raise ValueError(f"need at least two groups, got {len(rows)}")
     table = np.array(rows, dtype=np.int64)

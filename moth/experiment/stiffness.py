@@ -36,7 +36,9 @@ from moth.model import spheroid_inertia, spheroid_mass
 __all__ = [
     "ABDOMEN_INERTIA",
     "PAPER_FREQUENCIES",
+    "SNR_MIN",
     "KappaFit",
+    "TrialRefused",
     "abdomen_inertia",
     "analyse_directory",
     "estimate",
@@ -49,6 +51,15 @@ __all__ = [
 
 #: Driving frequencies of the paper's lever trials, Hz.
 PAPER_FREQUENCIES = (0.2, 1.0, 5.0, 10.0, 20.0)
+
+#: A trial is used only if, in both its angle and its torque, the sinusoid fitted at the
+#: driving frequency carries at least SNR_MIN times the power of the rest of the signal
+#: (noise, harmonics, drift): 10, i.e. 10 dB.
+SNR_MIN = 10.0
+
+
+class TrialRefused(ValueError):
+    """A trial whose angle or torque has no clear component at the driving frequency."""
 
 
 def abdomen_inertia(
@@ -95,9 +106,34 @@ ABDOMEN_INERTIA = abdomen_inertia()
 
 def _amplitude(t: np.ndarray, x: np.ndarray, omega: float) -> complex:
     """Complex amplitude X with ``x ~ c + Re(X exp(i w t))`` (least squares)."""
+    return _component(t, x, omega)[0]
+
+
+def _component(t: np.ndarray, x: np.ndarray, omega: float) -> tuple[complex, float]:
+    """Complex amplitude X at ``omega`` and the signal-to-noise ratio of the fit.
+
+    The SNR is the power of the fitted sinusoid, ``|X|^2 / 2``, over the mean
+    square of the residual (everything but the offset and that sinusoid); inf
+    for an exact sinusoid, 0 for a constant.
+    """
     design = np.column_stack([np.ones_like(t), np.cos(omega * t), np.sin(omega * t)])
-    (_, a, b), *_ = np.linalg.lstsq(design, x, rcond=None)
-    return complex(a, -b)
+    coef, *_ = np.linalg.lstsq(design, x, rcond=None)
+    amp = complex(coef[1], -coef[2])
+    if np.ptp(x) == 0:
+        return amp, 0.0
+    rest = float(np.mean((x - design @ coef) ** 2))
+    power = abs(amp) ** 2 / 2
+    # an exact sinusoid leaves only rounding: treat residuals below 1e-24 of the power as none
+    return amp, float("inf") if rest <= 1e-24 * power else power / rest
+
+
+def _check_component(name: str, x: np.ndarray, snr: float, frequency: float) -> None:
+    if np.ptp(x) == 0:
+        raise TrialRefused(f"{name} is constant ({x[0]:g}): no component at {frequency:g} Hz")
+    if not snr >= SNR_MIN:
+        raise TrialRefused(f"{name} has no clear component at {frequency:g} Hz: signal-to-noise "
+                           f"{snr:.3g} < {SNR_MIN:g} (power of the {frequency:g} Hz sinusoid over "
+                           "the rest of the signal)")
 
 
 def estimate(t, angle, torque, frequency: float, inertia: float = ABDOMEN_INERTIA):
@@ -126,6 +162,11 @@ def estimate(t, angle, torque, frequency: float, inertia: float = ABDOMEN_INERTI
 
     Raises
     ------
+    TrialRefused
+        If the angle or the torque is constant or has a signal-to-noise ratio
+        below :data:`SNR_MIN` at the driving frequency (the sinusoid's power
+        over that of the rest of the signal: noise, harmonics such as from
+        clipping, drift).
     ValueError
         Mismatched or non-finite inputs, non-increasing time, a
         non-positive frequency, or a recording shorter than one whole cycle.
@@ -177,10 +218,11 @@ def estimate(t, angle, torque, frequency: float, inertia: float = ABDOMEN_INERTI
     keep = (t - t[0]) < cycles * period - 0.5 * dt
     omega = 2.0 * math.pi * frequency
     tt = t[keep] - t[0]
-    theta = _amplitude(tt, angle[keep], omega)
-    if abs(theta) == 0:
-        raise ValueError(f"angle has no component at {frequency:g} Hz")
-    ratio = _amplitude(tt, torque[keep], omega) / theta
+    theta, snr_angle = _component(tt, angle[keep], omega)
+    _check_component("angle", angle[keep], snr_angle, frequency)
+    tau, snr_torque = _component(tt, torque[keep], omega)
+    _check_component("torque", torque[keep], snr_torque, frequency)
+    ratio = tau / theta
     return float(ratio.real + inertia * omega**2), float(ratio.imag / omega)
 
 
@@ -334,8 +376,6 @@ def load_directory(directory):
     ValueError
         Missing columns (naming the file), or an empty listing.
     """
-    import pandas as pd
-
     directory = Path(directory)
     listing = directory / "trials.csv"
     if not listing.is_file():
@@ -343,7 +383,9 @@ def load_directory(directory):
             f"{listing}: not found; a stiffness directory needs trials.csv with columns "
             "file, frequency_hz"
         )
-    meta = pd.read_csv(listing)
+    from moth.io import read_table
+
+    meta = read_table(listing, "trials.csv listing (columns file, frequency_hz)")
     missing = {"file", "frequency_hz"} - set(meta.columns)
     if missing:
         raise ValueError(f"{listing}: missing column(s) {sorted(missing)}")
@@ -354,7 +396,7 @@ def load_directory(directory):
         path = directory / str(row["file"])
         if not path.is_file():
             raise FileNotFoundError(f"{path}: listed in {listing} but not found")
-        data = pd.read_csv(path)
+        data = read_table(path, "trial CSV (columns time, angle, torque)")
         lacking = {"time", "angle", "torque"} - set(data.columns)
         if lacking:
             raise ValueError(f"{path}: missing column(s) {sorted(lacking)} (need time, angle, torque)")
@@ -381,38 +423,56 @@ def analyse_directory(directory, inertia: float = ABDOMEN_INERTIA, degree: int =
     Returns
     -------
     table : pandas.DataFrame
-        The ``trials.csv`` columns plus ``kappa`` (dyn*cm/rad) and ``eta``
-        (dyn*cm*s/rad) per trial.
+        The ``trials.csv`` columns plus ``kappa`` (dyn*cm/rad), ``eta``
+        (dyn*cm*s/rad), ``used`` (bool) and ``refused`` (the reason, "" when
+        used) per trial. A refused trial (:class:`TrialRefused`) has NaN kappa
+        and eta and is left out of the fit.
     fit : KappaFit
-        Fit over all trials, as the paper pooled them.
+        Fit over the used trials, pooled as the paper pooled them.
 
     Raises
     ------
     ValueError
-        As :func:`estimate` and :func:`fit_kappa`, prefixed by the trial file.
+        As :func:`estimate` (other than a refusal) and :func:`fit_kappa`,
+        prefixed by the trial file; a fit with too few used trials lists the
+        refused ones.
     """
     import pandas as pd
 
     rows = []
     for meta, data in load_directory(directory):
+        row = {k: v for k, v in meta.items() if k != "path"}
         try:
             kappa, eta = estimate(
-                data["time"].to_numpy(float),
-                data["angle"].to_numpy(float),
-                data["torque"].to_numpy(float),
+                _column(data, "time", meta["path"]),
+                _column(data, "angle", meta["path"]),
+                _column(data, "torque", meta["path"]),
                 meta["frequency_hz"],
                 inertia,
             )
+        except TrialRefused as exc:
+            rows.append(dict(row, kappa=np.nan, eta=np.nan, used=False, refused=str(exc)))
+            continue
         except ValueError as exc:
             raise ValueError(f"{meta['path']}: {exc}") from None
-        row = {k: v for k, v in meta.items() if k != "path"}
-        rows.append(dict(row, kappa=kappa, eta=eta))
+        rows.append(dict(row, kappa=kappa, eta=eta, used=True, refused=""))
     table = pd.DataFrame(rows)
+    used = table[table["used"]]
     try:
-        fit = fit_kappa(table["frequency_hz"], table["kappa"], degree=degree)
+        fit = fit_kappa(used["frequency_hz"], used["kappa"], degree=degree)
     except ValueError as exc:
-        raise ValueError(f"{Path(directory) / 'trials.csv'}: {exc}") from None
+        refused = table.loc[~table["used"], ["file", "refused"]]
+        why = "; ".join(f"{r.file}: {r.refused}" for r in refused.itertuples())
+        note = f" ({len(used)} used, {len(refused)} refused: {why})" if len(refused) else ""
+        raise ValueError(f"{Path(directory) / 'trials.csv'}: {exc}{note}") from None
     return table, fit
+
+
+def _column(data, name: str, path) -> np.ndarray:
+    try:
+        return data[name].to_numpy(float)
+    except (TypeError, ValueError):
+        raise ValueError(f"column {name!r} holds non-numeric values; expected numbers") from None
 
 
 def fit_per_specimen(table, degree: int = 2) -> dict | None:
@@ -435,6 +495,8 @@ def fit_per_specimen(table, degree: int = 2) -> dict | None:
     """
     if "specimen" not in table.columns:
         return None
+    if "used" in table.columns:
+        table = table[table["used"]]
     fits = {}
     for spec, sub in table.groupby("specimen"):
         try:
@@ -467,13 +529,19 @@ def summarise(table, fit: KappaFit, inertia: float, degree: int = 2) -> dict:
     Returns
     -------
     dict
-        ``inertia``, ``units``, ``trials``, ``fit``, ``per_specimen``
-        (:func:`fit_per_specimen`) and ``eta_mean`` [dyn*cm*s/rad].
+        ``inertia``, ``units``, ``trials`` (used), ``trials_refused``,
+        ``refused`` (file and reason of each), ``snr_min`` (the threshold),
+        ``fit``, ``per_specimen`` (:func:`fit_per_specimen`) and ``eta_mean``
+        [dyn*cm*s/rad] over the used trials.
     """
+    used = table[table["used"]] if "used" in table.columns else table
+    refused = table[~table["used"]] if "used" in table.columns else table.iloc[:0]
     return {"inertia": inertia, "units": "CGS: dyn*cm/rad, dyn*cm*s/rad",
-            "trials": len(table), "fit": fit.as_dict(),
+            "trials": len(used), "trials_refused": len(refused),
+            "refused": [{"file": str(r.file), "reason": r.refused} for r in refused.itertuples()],
+            "snr_min": SNR_MIN, "fit": fit.as_dict(),
             "per_specimen": fit_per_specimen(table, degree),
-            "eta_mean": float(table["eta"].mean())}
+            "eta_mean": float(used["eta"].mean())}
 
 
 def plot_fit(table, fit: KappaFit, ax=None):
@@ -499,6 +567,8 @@ def plot_fit(table, fit: KappaFit, ax=None):
         ax = fig.add_subplot()
     else:
         fig = ax.figure
+    if "used" in table.columns:
+        table = table[table["used"]]
     f = np.asarray(table["frequency_hz"], float)
     ax.plot(f, table["kappa"], "o", ms=4, alpha=0.6, label="trials")
     grid = np.linspace(0.0, f.max() * 1.05, 200)
