@@ -148,7 +148,7 @@ OUTPUTS_LISTING = ".moth-outputs.json"
 
 
 @contextlib.contextmanager
-def output_folder(folder):
+def output_folder(folder, record: bool = True):
     """Write a command's set of result files into ``folder`` as one set.
 
     Yields a staging folder (hidden, inside ``folder``) to write the files
@@ -158,6 +158,8 @@ def output_folder(folder):
     the listing is rewritten: a rerun leaves no stale result beside the new
     ones. Files the listing does not name (the user's own) are never touched.
     On error the staging folder is removed and ``folder`` is left as it was.
+    With ``record=False`` no listing is kept (nothing is ever removed), for a
+    folder that must hold only what is handed out, such as blinded clips.
     """
     import json
     import shutil
@@ -179,7 +181,8 @@ def output_folder(folder):
         for name in sorted(previous - set(written)):
             if pathlib.Path(name).name == name:  # a plain file name, never a path elsewhere
                 (folder / name).unlink(missing_ok=True)
-        text = json.dumps({"files": written}, indent=1) + "\n"
-        atomic_write(listing, lambda tmp: tmp.write_text(text))
+        if record:
+            text = json.dumps({"files": written}, indent=1) + "\n"
+            atomic_write(listing, lambda tmp: tmp.write_text(text))
     finally:
         shutil.rmtree(stage, ignore_errors=True)

@@ -35,7 +35,8 @@ def test_blind_from_subfolders(tmp_path):
     assert sorted(p.name for p in (tmp_path / "scoring").iterdir()) == sorted(res.clips + [
         "scoresheet.csv"])  # no key, no notes, no original names among the scorers' files
     sheet = pd.read_csv(res.sheet_path, keep_default_na=False)
-    assert list(sheet.columns) == ["clip", "scorer", "score"] and list(sheet["clip"]) == res.clips
+    assert list(sheet.columns) == ["clip", "scorer", "score", "blinding"]
+    assert list(sheet["clip"]) == res.clips and set(sheet["blinding"]) == {res.blinding}
 
 
 def test_shuffle_depends_on_seed_only(tmp_path):

@@ -18,7 +18,8 @@ HELP = "copy clips to shuffled neutral names and write a separate key"
 def add_arguments(parser) -> None:
     parser.add_argument("videos_dir", help="clips: one subfolder per treatment, or manifest.csv")
     parser.add_argument("--out", required=True, help="folder for the renamed clips")
-    parser.add_argument("--seed", type=int, default=None, help="shuffle seed (default: random)")
+    parser.add_argument("--seed", type=int, default=None,
+                        help="shuffle seed, an integer in [0, 2^64) (default: random)")
     parser.add_argument("--key", default=None, help="key CSV path (default: <out>_key.csv)")
 
 
@@ -27,5 +28,5 @@ def run(args) -> int:
 
     res = blind(args.videos_dir, args.out, seed=args.seed, key_path=args.key)
     print(f"{len(res.clips)} clips -> {res.out_dir} (scoring sheet {res.sheet_path.name})")
-    print(f"key -> {res.key_path} (seed {res.seed}); keep it from the scorers")
+    print(f"key -> {res.key_path} (seed {res.seed}, blinding {res.blinding}); keep it from the scorers")
     return 0

@@ -32,8 +32,10 @@ def run(args) -> int:
              for t, r in res.tally.iterrows()}
     if args.json:
         print(json.dumps({"tally": tally, "test": res.test.as_dict(), "rank_sum": res.rank_sum,
-                          "unscored": res.unscored}, indent=2))
+                          "unscored": res.unscored, "blinding": res.blinding}, indent=2))
         return 0
+    print(f"blinding {res.blinding}" if res.blinding else
+          "key without a blinding identifier: scores matched on clip names only")
     for t, r in tally.items():
         print(f"{t}: {r['yes']} of {r['total']} ({r['yes'] / r['total']:.1%}), {r['clips']} clips")
     print(res.test)

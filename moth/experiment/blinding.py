@@ -13,20 +13,29 @@ Input layout for :func:`blind`, either
   file with a video suffix (:data:`VIDEO_SUFFIXES`) is a clip.
 
 Output: ``OUT_DIR/clip_001.mp4, ...`` (shuffled, neutral names, same suffix),
-``OUT_DIR/scoresheet.csv`` (columns ``clip, scorer, score``, blank) and the
-key ``OUT_DIR_key.csv`` *beside* ``OUT_DIR`` (columns ``clip, original,
-treatment, seed``), to be kept from the scorers. An existing key is never
-overwritten.
+``OUT_DIR/scoresheet.csv`` (columns ``clip, scorer, score, blinding``, blank
+but for the identifier) and the key ``OUT_DIR_key.csv`` *beside* ``OUT_DIR``
+(columns ``clip, original, treatment, seed, blinding``), to be kept from the
+scorers. An existing key is never overwritten.
+
+The blinding identifier (:func:`blinding_id`) is a hash of the seed and the
+clip list (neutral name, original, treatment); it tells one blinding from
+another without revealing the seed. :func:`unblind` refuses scores whose
+identifier is not the key's, and a key whose rows no longer hash to its
+identifier (edited). Scores without a ``blinding`` column are matched on clip
+names only.
 
 Scores for :func:`unblind`: CSV with a ``clip`` column and either a
 ``score`` column (long form, one row per scorer and clip, optional
-``scorer``) or one column per scorer (wide form). Values yes/no, y/n, 1/0
-or true/false (any case); blank cells are unscored and skipped.
+``scorer``) or one column per scorer (wide form; a ``blinding`` column is not
+a scorer). Values yes/no, y/n, 1/0 or true/false (any case); blank cells are
+unscored and skipped.
 """
 
 from __future__ import annotations
 
 import csv
+import hashlib
 import secrets
 import shutil
 from dataclasses import dataclass
@@ -34,7 +43,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["VIDEO_SUFFIXES", "BlindResult", "UnblindResult", "blind", "parse_score", "unblind"]
+__all__ = ["VIDEO_SUFFIXES", "BlindResult", "UnblindResult", "blind", "blinding_id", "parse_score",
+           "unblind"]
 
 #: File suffixes treated as video clips when treatments come from subfolders.
 VIDEO_SUFFIXES = (".mp4", ".avi", ".mov", ".mkv", ".m4v", ".wmv", ".mpg", ".mpeg", ".webm")
@@ -59,6 +69,8 @@ class BlindResult:
         Neutral names, in scoring order.
     seed : int
         Seed of the shuffle (drawn at random if none was given).
+    blinding : str
+        The blinding identifier (:func:`blinding_id`).
     """
 
     out_dir: Path
@@ -66,6 +78,21 @@ class BlindResult:
     sheet_path: Path
     clips: list
     seed: int
+    blinding: str = ""
+
+
+def blinding_id(seed: int, plan) -> str:
+    """Identifier of one blinding: 16 hex digits of SHA-256 over the seed and the clip list.
+
+    Parameters
+    ----------
+    seed : int
+        The shuffle seed.
+    plan : iterable of (clip, original, treatment)
+        Neutral name, original file (relative, POSIX) and treatment, in scoring order.
+    """
+    text = f"moth-blind/1\n{int(seed)}\n" + "".join(f"{c}\t{o}\t{t}\n" for c, o, t in plan)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def _listing(videos_dir: Path) -> list[tuple[Path, str]]:
@@ -76,12 +103,17 @@ def _listing(videos_dir: Path) -> list[tuple[Path, str]]:
             missing = {"file", "treatment"} - set(reader.fieldnames or ())
             if missing:
                 raise ValueError(f"{manifest}: missing column(s) {sorted(missing)}")
-            rows = [(videos_dir / r["file"], (r["treatment"] or "").strip()) for r in reader]
+            rows = [(videos_dir / (r["file"] or "").strip(), (r["treatment"] or "").strip())
+                    for r in reader]
+        seen = set()
         for path, treatment in rows:
             if not path.is_file():
                 raise FileNotFoundError(f"{path}: listed in {manifest} but not found")
             if not treatment:
-                raise ValueError(f"{manifest}: no treatment for {path.name}")
+                raise ValueError(f"{manifest}: blank treatment for {path.name}; expected one per clip")
+            if path.resolve() in seen:
+                raise ValueError(f"{manifest}: clip {path.name} is listed twice; expected each once")
+            seen.add(path.resolve())
     else:
         rows = [
             (p, sub.name)
@@ -138,10 +170,14 @@ def blind(videos_dir, out_dir, seed: int | None = None, key_path=None) -> BlindR
     (creation time, title) and visible cues (markers, the rod itself) can
     still reveal the treatment; check a few copies before handing them out.
     """
-    videos_dir, out_dir = Path(videos_dir), Path(out_dir)
-    if not videos_dir.is_dir():
-        raise FileNotFoundError(f"{videos_dir}: no such folder of videos")
+    from moth import validate
+
+    videos_dir = validate.input_path("VIDEOS_DIR", videos_dir, kind="folder")
+    out_dir = validate.output_dir("--out", out_dir)
+    if seed is not None:
+        seed = validate.seed("seed", seed)
     key_path = Path(key_path) if key_path is not None else out_dir.parent / f"{out_dir.name}_key.csv"
+    validate.output_file("key", key_path)
     if key_path.exists():
         raise ValueError(f"{key_path}: key already exists; refusing to overwrite it")
     if key_path.resolve().parent == out_dir.resolve() or out_dir.resolve() in key_path.resolve().parents:
@@ -157,22 +193,29 @@ def blind(videos_dir, out_dir, seed: int | None = None, key_path=None) -> BlindR
         (f"clip_{i + 1:0{width}d}{rows[j][0].suffix.lower()}", rows[j][0], rows[j][1])
         for i, j in enumerate(order)
     ]
+    ident = blinding_id(seed, [(n, s.relative_to(videos_dir).as_posix(), t) for n, s, t in plan])
 
-    out_dir.mkdir(parents=True, exist_ok=True)
+    from moth.io import output_folder
+
     key_path.parent.mkdir(parents=True, exist_ok=True)
     with open(key_path, "x", newline="") as fh:  # "x": never overwrite a key
         writer = csv.writer(fh)
-        writer.writerow(["clip", "original", "treatment", "seed"])
+        writer.writerow(["clip", "original", "treatment", "seed", "blinding"])
         for name, src, treatment in plan:
-            writer.writerow([name, src.relative_to(videos_dir).as_posix(), treatment, seed])
-    for name, src, _ in plan:
-        shutil.copyfile(src, out_dir / name)
-    sheet = out_dir / "scoresheet.csv"
-    with open(sheet, "w", newline="") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(["clip", "scorer", "score"])
-        writer.writerows([name, "", ""] for name, _, _ in plan)
-    return BlindResult(out_dir, key_path, sheet, [p[0] for p in plan], seed)
+            writer.writerow([name, src.relative_to(videos_dir).as_posix(), treatment, seed, ident])
+    try:
+        with output_folder(out_dir, record=False) as stage:  # the clips and the sheet appear together
+            for name, src, _ in plan:
+                shutil.copyfile(src, stage / name)
+            with open(stage / "scoresheet.csv", "w", newline="") as fh:
+                writer = csv.writer(fh)
+                writer.writerow(["clip", "scorer", "score", "blinding"])
+                writer.writerows([name, "", "", ident] for name, _, _ in plan)
+    except BaseException:
+        key_path.unlink(missing_ok=True)  # a key without its clips would block a retry
+        raise
+    return BlindResult(out_dir, key_path, out_dir / "scoresheet.csv", [p[0] for p in plan], seed,
+                       ident)
 
 
 def parse_score(value) -> bool | None:
@@ -216,6 +259,8 @@ class UnblindResult:
         unless there are ties or more than 60 clips, then "asymptotic").
     unscored : list of str
         Clips in the key without any score.
+    blinding : str or None
+        The key's blinding identifier; the scores' matched it when they carry one.
     """
 
     tally: object
@@ -223,19 +268,30 @@ class UnblindResult:
     per_clip: object
     rank_sum: dict | None
     unscored: list
+    blinding: str | None = None
 
 
 def _long_scores(scores_csv: Path):
-    import pandas as pd
+    from moth.io import read_table
 
-    df = pd.read_csv(scores_csv, dtype=str, keep_default_na=False)
+    df = read_table(scores_csv, "scores CSV (columns clip and score, or one per scorer)", dtype=str,
+                    keep_default_na=False)
     if "clip" not in df.columns:
         raise ValueError(f"{scores_csv}: no 'clip' column")
     if "score" not in df.columns:  # wide form: one column per scorer
-        scorers = [c for c in df.columns if c != "clip"]
+        scorers = [c for c in df.columns if c not in ("clip", "blinding")]
         if not scorers:
             raise ValueError(f"{scores_csv}: no 'score' column and no scorer columns")
-        df = df.melt(id_vars="clip", value_vars=scorers, var_name="scorer", value_name="score")
+        ids = ["clip"] + (["blinding"] if "blinding" in df.columns else [])
+        df = df.melt(id_vars=ids, value_vars=scorers, var_name="scorer", value_name="score")
+    elif "scorer" in df.columns:
+        pairs = df.loc[df["scorer"].str.strip() != "", ["clip", "scorer"]].apply(
+            lambda c: c.str.strip())
+        dup = pairs[pairs.duplicated()]
+        if len(dup):
+            r = dup.iloc[0]
+            raise ValueError(f"{scores_csv}: scorer {r['scorer']!r} scored clip {r['clip']!r} twice; "
+                             "expected one score per scorer and clip")
     values = []
     for i, (clip, value) in enumerate(zip(df["clip"], df["score"])):
         try:
@@ -268,8 +324,10 @@ def unblind(scores_csv, key_csv, yates: bool = False, fisher: bool = True) -> Un
     FileNotFoundError
         Either file missing.
     ValueError
-        Missing columns, a clip not in the key, an unreadable score, or
-        fewer than two treatments with scores.
+        Missing columns, a clip not in the key, an unreadable score, a
+        scorer scoring a clip twice, fewer than two treatments with scores; a
+        key with blank or duplicated clips, blank treatments, or rows that do
+        not hash to its blinding identifier; scores of another blinding.
 
     Warnings
     --------
@@ -278,21 +336,23 @@ def unblind(scores_csv, key_csv, yates: bool = False, fisher: bool = True) -> Un
     per-clip rank-sum test (``rank_sum``) treats the clip as the unit, which
     is closer to the paper's Wilcoxon test of the rolling scores.
     """
-    import pandas as pd
     from scipy.stats import mannwhitneyu
 
+    from moth import validate
     from moth.experiment.incidence import incidence
+    from moth.io import read_table
 
-    scores_csv, key_csv = Path(scores_csv), Path(key_csv)
-    for p in (scores_csv, key_csv):
-        if not p.is_file():
-            raise FileNotFoundError(f"{p}: not found")
-    key = pd.read_csv(key_csv, dtype=str, keep_default_na=False)
-    missing = {"clip", "treatment"} - set(key.columns)
-    if missing:
-        raise ValueError(f"{key_csv}: missing column(s) {sorted(missing)}")
-    treatment_of = dict(zip(key["clip"].str.strip(), key["treatment"].str.strip()))
+    scores_csv = validate.input_path("SCORES", scores_csv)
+    key_csv = validate.input_path("KEY", key_csv)
+    key = read_table(key_csv, "key CSV written by moth blind", dtype=str, keep_default_na=False)
+    treatment_of, ident = _check_key(key, key_csv)
     scores = _long_scores(scores_csv)
+    if "blinding" in scores.columns:
+        found = sorted(set(scores["blinding"].str.strip()) - {""})
+        if found and (ident is None or found != [ident]):
+            raise ValueError(f"{scores_csv}: scores of blinding {', '.join(found)}, but the key "
+                             f"{key_csv} is of blinding {ident or '(none recorded)'}; expected "
+                             "the key written with these scoring sheets")
     unknown = sorted(set(scores["clip"]) - set(treatment_of))
     if unknown:
         raise ValueError(f"{scores_csv}: clip(s) not in the key {key_csv}: {', '.join(unknown[:5])}")
@@ -317,4 +377,44 @@ def unblind(scores_csv, key_csv, yates: bool = False, fisher: bool = True) -> Un
         rank_sum = {"U": float(res.statistic), "p": float(res.pvalue), "first": str(tally.index[0]),
                     "method": method}
     unscored = sorted(set(treatment_of) - set(per_clip.index))
-    return UnblindResult(tally, test, per_clip.reset_index(), rank_sum, unscored)
+    return UnblindResult(tally, test, per_clip.reset_index(), rank_sum, unscored, ident)
+
+
+def _check_key(key, key_csv: Path) -> tuple[dict, str | None]:
+    """Clip → treatment of a key, and its blinding identifier (None for a key without one).
+
+    Refuses missing columns, blank clips or treatments, duplicated clips, and a key
+    whose rows do not hash to its identifier (edited, or rows from two blindings).
+    """
+    missing = {"clip", "treatment"} - set(key.columns)
+    if missing:
+        raise ValueError(f"{key_csv}: missing column(s) {sorted(missing)}; expected the key "
+                         "written by moth blind")
+    if key.empty:
+        raise ValueError(f"{key_csv}: lists no clips")
+    clips, treatments = key["clip"].str.strip(), key["treatment"].str.strip()
+    for i, (c, t) in enumerate(zip(clips, treatments)):
+        if not c:
+            raise ValueError(f"{key_csv}: row {i + 2} has a blank clip; expected a clip name")
+        if not t:
+            raise ValueError(f"{key_csv}: clip {c} has a blank treatment; expected one per clip")
+    dup = sorted(set(clips[clips.duplicated()]))
+    if dup:
+        raise ValueError(f"{key_csv}: clip(s) listed more than once: {', '.join(dup[:5])}; "
+                         "expected each once")
+    ident = None
+    if "blinding" in key.columns:
+        ids = sorted(set(key["blinding"].str.strip()))
+        if len(ids) != 1 or not ids[0]:
+            raise ValueError(f"{key_csv}: rows of {len(ids)} blinding identifiers ({', '.join(ids)}); "
+                             "expected one")
+        ident = ids[0]
+        seeds = sorted(set(key["seed"].str.strip())) if "seed" in key.columns else []
+        try:
+            again = blinding_id(int(seeds[0]), zip(clips, key["original"].str.strip(), treatments))
+        except (IndexError, ValueError, KeyError):
+            again = None
+        if len(seeds) != 1 or again != ident:
+            raise ValueError(f"{key_csv}: its rows do not hash to its blinding {ident} (edited, or "
+                             "rows of another blinding); expected the key as moth blind wrote it")
+    return dict(zip(clips, treatments)), ident
