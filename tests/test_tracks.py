@@ -100,7 +100,7 @@ def test_load_dlc_roundtrip_and_masking(tmp_path, suffix, multi):
     assert tr.likelihood == 0.9 and tr.individual == ("individual0" if multi else "individual_0")
     np.testing.assert_allclose(tr.time, np.arange(n) / 100)
     assert tr.fps == 100
-    other = load_dlc(path, bodypart="thorax", likelihood=0.9)
+    other = load_dlc(path, bodypart="thorax", likelihood=0.9, fps=100)
     np.testing.assert_allclose(other.xy, thorax)
 
 
@@ -112,7 +112,7 @@ def test_multi_animal_needs_an_individual(tmp_path, suffix):
                      individuals=("ind1", "ind2"))
     with pytest.raises(ValueError, match=r"two.*ind1, ind2"):
         load_dlc(path)
-    np.testing.assert_allclose(load_dlc(path, individual="ind2").xy, xy + 1000)
+    np.testing.assert_allclose(load_dlc(path, individual="ind2", fps=100).xy, xy + 1000)
     with pytest.raises(ValueError, match="no individual 'ind3'"):
         load_dlc(path, individual="ind3")
 
@@ -154,9 +154,9 @@ def test_all_nan_and_too_short_name_the_file(tmp_path):
     n = 20
     low = write_dlc(tmp_path / "low.csv", {"head": (np.ones((n, 2)), np.full(n, 0.1))})
     with pytest.raises(ValueError, match=r"low\.csv.*NaN in every frame"):
-        load_dlc(low)
+        load_dlc(low, fps=100)
     short = write_dlc(tmp_path / "short.h5", {"head": (random_walk(n, 0), np.ones(n))})
-    tr = load_dlc(short)
+    tr = load_dlc(short, fps=100)
     with pytest.raises(ValueError, match=r"short\.h5.*too short for one window: 20 frames < window 40"):
         tr.metrics(window=40)
 
@@ -318,18 +318,18 @@ def test_cli_tracks_two_subfolders(tmp_path, only, capsys):
             write_dlc(src / g / f"m{s}{suffix}", {"head": (random_walk(n, s), np.ones(n))})
     write_dlc(src / "sham" / "m1.csv", {"head": (np.zeros((9, 2)), np.ones(9))})  # .h5 wins
     out = tmp_path / "out"
-    assert cli.main(["tracks", str(src), "--out", str(out), "--scale", "0.1"]) == 0
+    assert cli.main(["tracks", str(src), "--out", str(out), "--scale", "0.1", "--fps", "100"]) == 0
     table = pd.read_csv(out / "metrics.csv")
     assert len(table) == 6 and sorted(set(table["treatment"])) == ["restricted", "sham"]
     row = table[table["file"].str.endswith("m2.csv")].iloc[0]
-    assert row["duration"] == pytest.approx(160 / 100)
+    assert row["duration [s]"] == pytest.approx(160 / 100)
     tests = pd.read_csv(out / "tests.csv")
     for r in tests.itertuples():
         a = table.loc[table["treatment"] == "restricted", r.metric]
         b = table.loc[table["treatment"] == "sham", r.metric]
         assert r.p == pytest.approx(mannwhitneyu(a, b, method="exact").pvalue)
     assert (out / "tracks.png").stat().st_size > 0 and (out / "metrics.png").stat().st_size > 0
-    assert not list(out.glob(".*"))  # no temporary files left
+    assert [p.name for p in out.glob(".*")] == [".moth-outputs.json"]  # no temporary files left
     assert "exact Wilcoxon" in capsys.readouterr().out
 
 
@@ -340,10 +340,10 @@ def test_cli_tracks_manifest_and_errors(tmp_path, only, capsys):
     man = tmp_path / "manifest.csv"
     man.write_text("file,treatment\n" + "".join(f"t{i}.csv,{'ab'[i % 2]}\n" for i in range(4)))
     out = tmp_path / "out"
-    assert cli.main(["tracks", str(man), "--out", str(out)]) == 0
+    assert cli.main(["tracks", str(man), "--out", str(out), "--fps", "100"]) == 0
     assert len(pd.read_csv(out / "tests.csv")) == 7
-    assert cli.main(["tracks", str(man), "--out", str(out), "--bodypart", "tail"]) == 2
+    assert cli.main(["tracks", str(man), "--out", str(out), "--fps", "100", "--bodypart", "tail"]) == 2
     err = capsys.readouterr().err
     assert "t0.csv" in err and "no bodypart 'tail'" in err and "head" in err
-    assert cli.main(["tracks", str(man), "--out", str(out), "--window", "100"]) == 2
+    assert cli.main(["tracks", str(man), "--out", str(out), "--fps", "100", "--window", "100"]) == 2
     assert "too short for one window" in capsys.readouterr().err

@@ -11,21 +11,28 @@ When a track exists as both ``NAME.h5`` and ``NAME.csv`` (DeepLabCut writes
 both) only the ``.h5`` is read. :func:`compare_tracks` returns one row of
 metrics per track and, for exactly two treatments, an exact Wilcoxon rank-sum
 (Mann–Whitney U) test per metric; :func:`write_outputs` writes ``metrics.csv``,
-``tests.csv``, ``tracks.png`` and ``metrics.png``.
+``tests.csv``, ``skipped.csv``, ``settings.json``, ``tracks.png`` and
+``metrics.png``.
+
+A track that cannot be analysed (malformed file, missing body part, no frame
+rate, too short, no NaN-free window) is skipped and reported with its file and
+the reason; the others are analysed. ``strict=True`` makes a skip an error.
+Metric columns carry their unit, e.g. ``rms_velocity [cm/s]`` with a scale
+(cm per pixel) or ``[px/s]`` without.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from moth.experiment.path_metrics import TORTUOSITY_WINDOW
-from moth.io import atomic_output
+from moth.io import output_folder
 
-__all__ = ["METRICS", "TrackComparison", "compare_tracks", "figures", "find_tracks", "rank_sum_tests",
-           "write_outputs"]
+__all__ = ["METRICS", "TrackComparison", "compare_tracks", "figures", "find_tracks", "metric_column",
+           "rank_sum_tests", "write_outputs"]
 
 #: Metrics compared between groups, in table order.
 METRICS = (
@@ -37,6 +44,19 @@ METRICS = (
     "spectral_intercept",
     "duration",
 )
+
+#: Unit of each metric; ``L`` is the length unit (px, or cm with a scale).
+UNITS = {"rms_velocity": "L/s", "rms_acceleration": "L/s^2", "tortuosity": "1",
+         "tortuosity_median": "1", "box_dimension": "1", "box_r2": "1", "spectral_slope": "1",
+         "spectral_intercept": "log10 L^2/Hz", "duration": "s"}
+
+
+def metric_column(metric: str, unit: str) -> str:
+    """Column name with unit, e.g. ``metric_column("rms_velocity", "cm") == "rms_velocity [cm/s]"``."""
+    u = UNITS.get(metric)
+    if u is None or u == "1":  # dimensionless: no unit in the name
+        return metric
+    return f"{metric} [{u.replace('L', unit)}]"
 
 
 def _dlc_files(folder: Path) -> list[Path]:
@@ -67,11 +87,16 @@ def find_tracks(source) -> list[dict]:
     """
     import pandas as pd
 
+    from moth.io import read_table
+
     source = Path(source)
     if not source.exists():
         raise FileNotFoundError(f"{source}: no such folder or manifest")
     if source.is_file():
-        man = pd.read_csv(source)
+        if source.suffix.lower() in (".h5", ".hdf5"):
+            raise ValueError(f"{source}: a single track; expected a folder of tracks or a "
+                             "manifest CSV (columns file, treatment)")
+        man = read_table(source, "manifest CSV (columns file, treatment)")
         missing = {"file", "treatment"} - set(man.columns)
         if missing:
             raise ValueError(f"{source}: manifest lacks column(s) {sorted(missing)}")
@@ -97,7 +122,8 @@ def rank_sum_tests(table, groups):
     Parameters
     ----------
     table : DataFrame
-        One row per track with a ``treatment`` column and the :data:`METRICS`.
+        One row per track with a ``treatment`` column and the :data:`METRICS`
+        (each named with its unit, :func:`metric_column`).
     groups : (str, str)
         The two treatments.
 
@@ -111,7 +137,7 @@ def rank_sum_tests(table, groups):
 
     a_name, b_name = groups
     out = []
-    for m in METRICS:
+    for m in [c for c in table.columns if c.split(" [")[0] in METRICS]:
         a = table.loc[table["treatment"] == a_name, m].dropna().to_numpy(float)
         b = table.loc[table["treatment"] == b_name, m].dropna().to_numpy(float)
         if len(a) and len(b):
@@ -131,11 +157,14 @@ class TrackComparison:
 
     Attributes
     ----------
-    table : DataFrame — one row per track: file, treatment, fps and the path metrics.
+    table : DataFrame — one row per analysed track: file, treatment, fps, its source, and
+        the path metrics with units in the column names.
     groups : list of str — the treatments, sorted.
     tests : DataFrame or None — :func:`rank_sum_tests` when there are exactly two groups.
     tracks : list of (Track, str) — each track with its treatment (for the figures).
     length_unit : str — unit of the positions: "px", or the unit of ``scale`` per pixel.
+    skipped : DataFrame — file, treatment and reason of each track that was skipped.
+    settings : dict — every option that shaped the numbers (recorded in settings.json).
     """
 
     table: object
@@ -143,12 +172,15 @@ class TrackComparison:
     tests: object
     tracks: list
     length_unit: str = "px"
+    skipped: object = None
+    settings: dict = None
 
 
 def compare_tracks(source, bodypart: str = "head", individual: str | None = None,
-                   likelihood: float = 0.9, fps: float = 100.0, scale: float | None = None,
-                   window: int = TORTUOSITY_WINDOW, length_unit: str | None = None
-                   ) -> TrackComparison:
+                   likelihood: float = 0.9, fps: float | None = None, scale: float | None = None,
+                   window: int = TORTUOSITY_WINDOW, length_unit: str | None = None,
+                   max_gap: int = 3, smooth: str = "none", smooth_window: int = 5,
+                   polyorder: int = 2, strict: bool = False) -> TrackComparison:
     """Path metrics of every track of a folder or manifest, and the two-group tests.
 
     Parameters
@@ -158,43 +190,95 @@ def compare_tracks(source, bodypart: str = "head", individual: str | None = None
     bodypart, individual : str
         DeepLabCut body part; individual for multi-animal files only.
     likelihood : float
-        Points below this likelihood are missing.
-    fps : float
-        Frames per second [1/s] (a manifest's ``fps`` column overrides it per track).
+        Points below this likelihood are missing, in [0, 1].
+    fps : float, optional
+        Frames per second [1/s] (a manifest's ``fps`` column overrides it per
+        track); None reads each file's DeepLabCut metadata, and a track with
+        neither is skipped.
     scale : float, optional
-        Length per pixel, e.g. mm/px (a manifest's ``scale`` column overrides it).
+        Centimetres per pixel (a manifest's ``scale`` column overrides it);
+        lengths are then in cm, else in px. All tracks must share one unit.
     window : int
-        Tortuosity and spectrum window [frames].
+        Tortuosity and spectrum window [frames], ≥ 2.
     length_unit : str, optional
-        Unit of the scaled positions, for the figures (default "mm" when any
-        track has a scale, else "px").
+        Unit of the scaled positions (default "cm" when a track has a scale,
+        else "px"); it names the metric columns and the axes.
+    max_gap, smooth, smooth_window, polyorder
+        Gap filling and smoothing, :func:`moth.experiment.tracks.clean`
+        (default: gaps of up to 3 frames filled, no smoothing).
+    strict : bool
+        Raise on the first track that cannot be analysed instead of skipping it.
 
     Returns
     -------
     TrackComparison
+
+    Raises
+    ------
+    ValueError
+        A bad option (named), a bad track when ``strict``, tracks in both px and
+        cm, or no track left to analyse (every skip listed).
     """
     import pandas as pd
 
-    from moth.experiment.tracks import load_dlc
+    from moth import validate
+    from moth.experiment.tracks import SMOOTHING, clean, load_dlc
 
-    rows, tracks, scales = [], [], []
+    validate.number("likelihood", likelihood, low=0, high=1)
+    if fps is not None:
+        validate.number("fps", fps, low=0, low_open=True, unit="frames/s")
+    if scale is not None:
+        validate.number("scale", scale, low=0, low_open=True, unit="length per pixel")
+    validate.integer("window", window, low=2, high=10**6)
+    validate.integer("max_gap", max_gap, low=0)
+    validate.choice("smooth", smooth, SMOOTHING)
+    settings = {"bodypart": bodypart, "individual": individual, "likelihood": likelihood,
+                "fps": fps, "scale_per_px": scale, "length_unit": length_unit, "window_frames": window,
+                "max_gap_frames": max_gap, "smooth": smooth}
+    if smooth != "none":
+        settings["smooth_window_frames"] = smooth_window
+        if smooth == "savgol":
+            settings["polyorder"] = polyorder
+
+    rows, tracks, skipped = [], [], []
     for e in find_tracks(source):
-        f, s = e.get("fps"), e.get("scale")  # manifest columns override the arguments
-        f = fps if f is None or pd.isna(f) else float(f)
-        s = scale if s is None or pd.isna(s) else float(s)
-        scales.append(s)
-        tr = load_dlc(e["file"], bodypart=bodypart, likelihood=likelihood, fps=f, scale=s,
-                      individual=individual)
-        rows.append({"file": str(e["file"]), "treatment": e["treatment"], "fps": f,
-                     **tr.metrics(window=window)})
+        try:
+            f = _manifest_value(e, "fps", fps)  # manifest columns override the arguments
+            s = _manifest_value(e, "scale", scale)
+            tr = load_dlc(e["file"], bodypart=bodypart, likelihood=likelihood, fps=f, scale=s,
+                          individual=individual)
+            tr = clean(tr, max_gap=max_gap, smooth=smooth, window=smooth_window,
+                       polyorder=polyorder)
+            if s is not None:
+                tr = replace(tr, unit=length_unit or "cm")
+            m = tr.metrics(window=window)
+        except (ValueError, TypeError, OSError) as exc:
+            reason = " ".join(str(exc).split())
+            if strict:
+                raise ValueError(f"{reason} (--strict: a track that cannot be analysed is an "
+                                 "error)") from None
+            skipped.append({"file": str(e["file"]), "treatment": e["treatment"],
+                            "reason": reason.removeprefix(f"{e['file']}: ")})
+            continue
+        rows.append({"file": str(e["file"]), "treatment": e["treatment"], "fps": tr.fps,
+                     "fps_source": "manifest" if _given(e, "fps") else tr.fps_source,
+                     "unit": tr.unit, **m})
         tracks.append((tr, e["treatment"]))
-    table = pd.DataFrame(rows)
+    skipped = pd.DataFrame(skipped, columns=["file", "treatment", "reason"])
+    if not rows:
+        why = "; ".join(f"{r.file}: {r.reason}" for r in skipped.itertuples())
+        raise ValueError(f"{source}: no track could be analysed ({why})")
+    units = sorted({r["unit"] for r in rows})
+    if len(units) > 1:
+        raise ValueError(f"{source}: tracks in {' and '.join(units)}; expected one unit (give every "
+                         "track a scale, or none)")
+    unit = units[0]
+    table = pd.DataFrame(rows).rename(columns={m: metric_column(m, unit) for m in UNITS})
     groups = sorted(table["treatment"].unique())
     tests = rank_sum_tests(table, groups) if len(groups) == 2 else None
-    if length_unit is None:
-        length_unit = "mm" if any(sc is not None for sc in scales) else "px"
+    settings["unit"] = unit
     return TrackComparison(table=table, groups=groups, tests=tests, tracks=tracks,
-                           length_unit=length_unit)
+                           length_unit=unit, skipped=skipped, settings=settings)
 
 
 def metric_units(length_unit: str = "px") -> dict:
@@ -211,6 +295,24 @@ def metric_units(length_unit: str = "px") -> dict:
             "spectral_slope": "spectral slope (dimensionless, log–log)",
             "spectral_intercept": f"spectral intercept [log10 {L}²/Hz]",
             "duration": "duration [s]"}
+
+
+def _given(entry: dict, name: str) -> bool:
+    import pandas as pd
+
+    v = entry.get(name)
+    return v is not None and not (isinstance(v, float) and pd.isna(v)) and str(v).strip() != ""
+
+
+def _manifest_value(entry: dict, name: str, default):
+    """A manifest's per-track ``fps`` or ``scale`` (a positive number), else ``default``."""
+    if not _given(entry, name):
+        return default
+    try:
+        return float(entry[name])
+    except (TypeError, ValueError):
+        raise ValueError(f"manifest column {name}: expected a positive number, "
+                         f"got {entry[name]!r}") from None
 
 
 def figures(result: TrackComparison):
@@ -253,7 +355,8 @@ def figures(result: TrackComparison):
     fig_metrics = Figure(figsize=(3.0 * ncol, 3.0 * nrow), layout="constrained")
     axes = fig_metrics.subplots(nrow, ncol, squeeze=False).ravel()
     for ax, m in zip(axes, METRICS):
-        data = [table.loc[table["treatment"] == g, m].dropna().to_numpy(float) for g in groups]
+        col = metric_column(m, L)
+        data = [table.loc[table["treatment"] == g, col].dropna().to_numpy(float) for g in groups]
         ax.boxplot(data, showfliers=False)
         for i, d in enumerate(data, start=1):
             ax.plot([i] * len(d), d, "k.", alpha=0.6)
@@ -268,21 +371,36 @@ def figures(result: TrackComparison):
 
 
 def write_outputs(result: TrackComparison, out) -> list[Path]:
-    """Write ``metrics.csv``, ``tests.csv`` (two groups only), ``tracks.png`` and ``metrics.png``.
+    """Write the result files into ``out`` as one set (:func:`moth.io.output_folder`).
 
-    Every file is written atomically. Returns the paths written.
+    ``metrics.csv``, ``tests.csv`` (two groups only), ``skipped.csv`` (only if
+    a track was skipped), ``settings.json`` (every option, the skips, the
+    package version), ``tracks.png`` and ``metrics.png``. A file an earlier run
+    wrote and this one does not (e.g. ``tests.csv`` when there is now one
+    group) is removed. Returns the paths written.
     """
+    import json
+
+    from moth import __version__
+
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = [out / "metrics.csv"]
-    with atomic_output(paths[-1]) as tmp:
-        result.table.to_csv(tmp, index=False)
-    if result.tests is not None:
-        paths.append(out / "tests.csv")
-        with atomic_output(paths[-1]) as tmp:
-            result.tests.to_csv(tmp, index=False)
-    for name, fig in zip(("tracks.png", "metrics.png"), figures(result)):
-        paths.append(out / name)
-        with atomic_output(paths[-1]) as tmp:
-            fig.savefig(tmp, dpi=120)
-    return paths
+    names = []
+    with output_folder(out) as stage:
+        names.append("metrics.csv")
+        result.table.to_csv(stage / names[-1], index=False)
+        if result.tests is not None:
+            names.append("tests.csv")
+            result.tests.to_csv(stage / names[-1], index=False)
+        skipped = result.skipped if result.skipped is not None else []
+        if len(skipped):
+            names.append("skipped.csv")
+            skipped.to_csv(stage / names[-1], index=False)
+        names.append("settings.json")
+        record = {"moth_version": __version__, **(result.settings or {}),
+                  "tracks_analysed": len(result.table), "tracks_skipped": len(skipped),
+                  "skipped": [] if not len(skipped) else skipped.to_dict("records")}
+        (stage / names[-1]).write_text(json.dumps(record, indent=2) + "\n")
+        for name, fig in zip(("tracks.png", "metrics.png"), figures(result)):
+            names.append(name)
+            fig.savefig(stage / name, dpi=120)
+    return [out / n for n in names]

@@ -74,8 +74,19 @@ def _rms_norm(v: np.ndarray) -> float:
     return float(np.sqrt(np.mean(sq)))
 
 
-def _gradient(a: np.ndarray, dt: float) -> np.ndarray:
-    return np.gradient(a, dt, axis=0, edge_order=2 if len(a) >= 3 else 1)
+def _derivative(a: np.ndarray, fps: float, order: int) -> np.ndarray:
+    """Velocity (order 1) or acceleration (2) by :mod:`movement.kinematics` [L/s^order].
+
+    Only the frames where every difference is central are returned: movement
+    (xarray's ``differentiate``) is one-sided and first-order at the ends, so
+    the first and last ``order`` frames are left out.
+    """
+    import xarray as xr
+    from movement.kinematics import compute_acceleration, compute_velocity
+
+    da = xr.DataArray(a, dims=("time", "space"),
+                      coords={"time": np.arange(len(a)) / fps, "space": ["x", "y"]})
+    return (compute_velocity if order == 1 else compute_acceleration)(da).values[order:-order]
 
 
 def rms_velocity(xy, fps: float) -> float:
@@ -96,13 +107,16 @@ def rms_velocity(xy, fps: float) -> float:
 
     Notes
     -----
-    Velocity by :func:`numpy.gradient`: second-order central differences
-    ``(x[k+1] - x[k-1]) / (2 dt)`` inside, second-order one-sided at the two
-    ends. For uniform circular motion of radius R and angular rate w the
-    interior estimate is ``wR sinc(w dt)``, i.e. low by about ``(w dt)^2 / 6``.
+    Velocity by :func:`movement.kinematics.compute_velocity` (xarray's
+    ``differentiate``): central differences ``(x[k+1] - x[k-1]) / (2 dt)``
+    inside, one-sided at the two ends. For uniform circular motion of radius
+    R and angular rate w the interior estimate is ``wR sinc(w dt)``, i.e. low
+    by about ``(w dt)^2 / 6``.
 
     A NaN position makes the velocity NaN at its neighbours; the mean is over
-    finite frames only. Gaps are therefore skipped, not bridged.
+    finite frames only, leaving out the first and last frame (one-sided
+    differences). Gaps are therefore skipped, not bridged (fill short gaps
+    first: :func:`moth.experiment.tracks.clean`).
 
     Warnings
     --------
@@ -111,8 +125,8 @@ def rms_velocity(xy, fps: float) -> float:
     frame rate. Compare tracks only at the same frame rate, scale and
     likelihood threshold.
     """
-    a = _as_xy(xy)
-    return _rms_norm(_gradient(a, 1.0 / _check_fps(fps)))
+    a = _as_xy(xy, min_frames=3)
+    return _rms_norm(_derivative(a, _check_fps(fps), 1))
 
 
 def rms_acceleration(xy, fps: float) -> float:
@@ -132,12 +146,13 @@ def rms_acceleration(xy, fps: float) -> float:
 
     Notes
     -----
-    Acceleration is :func:`numpy.gradient` applied twice (central differences
-    of central differences, ``(x[k+2] - 2 x[k] + x[k-2]) / (4 dt^2)`` inside;
-    second-order one-sided at the ends). For uniform circular motion the
+    Acceleration by :func:`movement.kinematics.compute_acceleration` (xarray's
+    ``differentiate`` applied twice: central differences of central
+    differences, ``(x[k+2] - 2 x[k] + x[k-2]) / (4 dt^2)`` inside; one-sided at
+    the ends). For uniform circular motion the
     interior estimate is ``w^2 R sinc(w dt)^2``, low by about ``(w dt)^2 / 3``.
     NaN spreads two frames either side of a missing point; the mean is over
-    finite frames.
+    finite frames, leaving out the first and last two (one-sided differences).
 
     Warnings
     --------
@@ -145,9 +160,8 @@ def rms_acceleration(xy, fps: float) -> float:
     tracks this metric can be dominated by jitter. Smooth consistently (or not
     at all) before comparing groups.
     """
-    a = _as_xy(xy, min_frames=3)
-    dt = 1.0 / _check_fps(fps)
-    return _rms_norm(_gradient(_gradient(a, dt), dt))
+    a = _as_xy(xy, min_frames=5)
+    return _rms_norm(_derivative(a, _check_fps(fps), 2))
 
 
 # --------------------------------------------------------------------------- tortuosity

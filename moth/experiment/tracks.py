@@ -7,14 +7,17 @@ positions with its frame rate. The path metrics computed from such an array
 live in :mod:`moth.experiment.path_metrics`; they are re-exported here, where the public
 API first promised them (``moth.experiment.tracks.metrics``, ``moth.experiment.tracks.rms_velocity``, ...).
 
-Positions may be in pixels or, with ``scale``, in millimetres; every length in
-the results is in the track's unit. Missing points are NaN throughout.
+Positions are in pixels or, with ``scale`` (cm per pixel), in centimetres;
+every length in the results is in the track's unit (:attr:`Track.unit`).
+Missing points are NaN throughout. :func:`clean` fills short gaps and smooths
+with :mod:`movement.filtering`.
 """
 
 from __future__ import annotations
 
 import csv
-from dataclasses import dataclass
+import pickle
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -33,10 +36,13 @@ from moth.experiment.path_metrics import (
 )
 
 __all__ = [
+    "SMOOTHING",
     "TORTUOSITY_WINDOW",
     "SpectrumResult",
     "Track",
     "box_dimension",
+    "clean",
+    "dlc_metadata_fps",
     "duration",
     "load_dlc",
     "metrics",
@@ -54,7 +60,7 @@ class Track:
     Attributes
     ----------
     xy : ndarray, shape (N, 2)
-        Positions per frame, in pixels or (when loaded with ``scale``) mm.
+        Positions per frame, in pixels or (when loaded with ``scale``) cm.
         NaN where the point was missing or under the likelihood threshold.
     fps : float
         Frame rate, frames/s.
@@ -69,6 +75,13 @@ class Track:
         single-animal files).
     likelihood : float or None
         The likelihood threshold applied when loading.
+    unit : str
+        Length unit of ``xy``: ``"px"`` or ``"cm"``.
+    fps_source : str
+        Where ``fps`` came from: ``"given"`` or ``"metadata"`` (DeepLabCut's
+        ``_meta.pickle``).
+    processing : dict
+        What :func:`clean` did (gap filling, smoothing), with its settings.
     """
 
     xy: np.ndarray
@@ -78,6 +91,9 @@ class Track:
     bodypart: str = "head"
     individual: str | None = None
     likelihood: float | None = None
+    unit: str = "px"
+    fps_source: str = "given"
+    processing: dict = field(default_factory=dict)
 
     def metrics(self, window: int = TORTUOSITY_WINDOW) -> dict:
         """:func:`metrics` of this track; errors name the source file."""
@@ -122,11 +138,46 @@ def _check_csv_header(path: Path) -> None:
         )
 
 
+class _PlainUnpickler(pickle.Unpickler):
+    """Unpickles plain data only (dicts, lists, numbers, strings): never imports or runs code."""
+
+    def find_class(self, module, name):
+        raise pickle.UnpicklingError(f"refusing {module}.{name} in a metadata file")
+
+
+def dlc_metadata_fps(path) -> float | None:
+    """The frame rate in DeepLabCut's ``<name>_meta.pickle`` beside ``path``, if there is one.
+
+    DeepLabCut writes ``<video>DLC_<scorer>_meta.pickle`` next to the ``.h5``
+    with ``{"data": {"fps": ...}}``; a ``_filtered`` file shares its
+    unfiltered name's metadata. Only plain data is unpickled (no classes); a
+    file that needs more, or holds no positive finite fps, counts as absent.
+
+    Returns
+    -------
+    float or None
+        Frames/s.
+    """
+    path = Path(path)
+    stem = path.stem.removesuffix("_filtered")
+    meta = path.with_name(f"{stem}_meta.pickle")
+    if not meta.is_file():
+        return None
+    try:
+        with open(meta, "rb") as fh:
+            data = _PlainUnpickler(fh).load()
+        fps = float(data["data"]["fps"])
+    except (OSError, pickle.UnpicklingError, EOFError, KeyError, TypeError, ValueError,
+            AttributeError, IndexError):
+        return None
+    return fps if np.isfinite(fps) and fps > 0 else None
+
+
 def load_dlc(
     path,
     bodypart: str = "head",
     likelihood: float = 0.9,
-    fps: float = 100.0,
+    fps: float | None = None,
     scale: float | None = None,
     individual: str | None = None,
 ) -> Track:
@@ -142,12 +193,14 @@ def load_dlc(
     bodypart : str
         Body part to extract (the paper tracked the head).
     likelihood : float
-        Points with likelihood below this become NaN (``>=`` is kept).
-    fps : float
-        Frame rate in frames/s (the paper's camera: 100).
+        Points with likelihood below this become NaN (``>=`` is kept); in [0, 1].
+    fps : float, optional
+        Frame rate in frames/s (the paper's camera: 100). None reads it from
+        DeepLabCut's metadata beside the file (:func:`dlc_metadata_fps`); with
+        neither, the file is refused.
     scale : float, optional
-        Length per pixel (e.g. mm/px); positions are multiplied by it.
-        None keeps pixels.
+        Centimetres per pixel; positions are multiplied by it and the unit is
+        cm. None keeps pixels.
     individual : str, optional
         Individual in a multi-animal file. Needed only when the file holds
         more than one.
@@ -161,9 +214,9 @@ def load_dlc(
     FileNotFoundError
         If ``path`` does not exist.
     ValueError
-        Naming the file: unknown suffix, malformed header, missing body part
-        or individual (the available ones are listed), or a track with no
-        point above the threshold.
+        Naming the file: unknown suffix, malformed header, non-numeric
+        cells, missing body part or individual (the available ones are
+        listed), no frame rate, or a track with no point above the threshold.
 
     Notes
     -----
@@ -173,14 +226,19 @@ def load_dlc(
     A point is missing (NaN in both x and y) when either coordinate or its
     likelihood is NaN or the likelihood is below the threshold.
     """
+    from moth import validate
+
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"{path}: no such DeepLabCut file")
     suffix = path.suffix.lower()
-    if suffix not in (".h5", ".csv"):
+    if suffix not in (".h5", ".csv") or not path.is_file():
         raise ValueError(f"{path}: not a DeepLabCut output file (expected .h5 or .csv)")
-    if not (np.isfinite(fps) and fps > 0):
-        raise ValueError(f"fps must be a positive number, got {fps}")
+    likelihood = validate.number("likelihood", likelihood, low=0, high=1)
+    if scale is not None:
+        scale = validate.number("scale", scale, low=0, low_open=True, unit="cm per pixel")
+    if fps is not None:
+        fps = validate.number("fps", fps, low=0, low_open=True, unit="frames/s")
     if suffix == ".csv":
         _check_csv_header(path)
 
@@ -188,11 +246,16 @@ def load_dlc(
     from movement.io import load_poses
 
     try:
-        ds = load_poses.from_dlc_file(path, fps=fps)
+        ds = load_poses.from_dlc_file(path)
+        numeric = all(np.issubdtype(ds[v].dtype, np.number) for v in ("position", "confidence"))
     except FileNotFoundError:
         raise
-    except (KeyError, ValueError, TypeError, IndexError, OSError) as exc:  # movement's errors
-        raise ValueError(f"{path}: malformed DeepLabCut file: {exc}") from None
+    except Exception as exc:  # noqa: BLE001 - movement, pandas and h5py raise many kinds
+        raise ValueError(f"{path}: malformed DeepLabCut file "
+                         f"({type(exc).__name__}: {' '.join(str(exc).split())})") from None
+    if not numeric:
+        raise ValueError(f"{path}: malformed DeepLabCut file: non-numeric x, y or likelihood "
+                         "cells; expected numbers")
 
     parts = [str(k) for k in ds.coords["keypoints"].values]
     if bodypart not in parts:
@@ -209,15 +272,19 @@ def load_dlc(
     else:
         raise ValueError(f"{path}: no individual {individual!r}; available: {', '.join(inds)}")
 
+    fps_source = "given"
+    if fps is None:
+        fps, fps_source = dlc_metadata_fps(path), "metadata"
+        if fps is None:
+            raise ValueError(f"{path}: no frame rate; expected --fps (or a manifest fps column): "
+                             f"there is no DeepLabCut {path.stem}_meta.pickle with fps beside it")
     pos = ds["position"].sel(keypoints=bodypart, individuals=ind)
     conf = ds["confidence"].sel(keypoints=bodypart, individuals=ind)
     pos = filter_by_confidence(pos, conf, threshold=likelihood)
     xy = np.asarray(pos.transpose("time", "space").sel(space=["x", "y"]).values, dtype=float)
     xy[~np.isfinite(xy).all(axis=1)] = np.nan
     if scale is not None:
-        if not (np.isfinite(scale) and scale > 0):
-            raise ValueError(f"scale must be a positive number, got {scale}")
-        xy = xy * float(scale)
+        xy = xy * scale
     if not np.isfinite(xy).any():
         raise ValueError(
             f"{path}: bodypart {bodypart!r} is NaN in every frame "
@@ -232,4 +299,67 @@ def load_dlc(
         bodypart=bodypart,
         individual=ind,
         likelihood=likelihood,
+        unit="px" if scale is None else "cm",
+        fps_source=fps_source,
     )
+
+
+#: Smoothing filters of :func:`clean` (from :mod:`movement.filtering`).
+SMOOTHING = ("none", "savgol", "median")
+
+
+def clean(track: Track, max_gap: int = 0, smooth: str = "none", window: int = 5,
+          polyorder: int = 2) -> Track:
+    """Fill short gaps and smooth a track with :mod:`movement.filtering`.
+
+    Parameters
+    ----------
+    track : Track
+    max_gap : int
+        Fill gaps of at most this many consecutive missing frames by linear
+        interpolation over time (:func:`movement.filtering.interpolate_over_time`);
+        0 fills nothing. Longer gaps stay NaN.
+    smooth : {"none", "savgol", "median"}
+        Savitzky–Golay (:func:`movement.filtering.savgol_filter`) or rolling
+        median (:func:`movement.filtering.rolling_filter`) over ``window``
+        frames, after the gap filling.
+    window : int
+        Smoothing window [frames], odd, ≥ 3 (and > ``polyorder`` for savgol).
+    polyorder : int
+        Savitzky–Golay polynomial order, ≥ 0.
+
+    Returns
+    -------
+    Track
+        With the new positions and ``processing`` recording every setting.
+    """
+    from moth import validate
+
+    max_gap = validate.integer("max_gap", max_gap, low=0, high=max(0, len(track.xy)))
+    validate.choice("smooth", smooth, SMOOTHING)
+    processing = {"max_gap_frames": max_gap, "smooth": smooth}
+    if smooth != "none":
+        window = validate.integer("smooth_window", window, low=3, high=max(3, len(track.xy)))
+        if window % 2 == 0:
+            raise ValueError(f"smooth_window: expected an odd number of frames, got {window}")
+        processing["smooth_window_frames"] = window
+        if smooth == "savgol":
+            processing["polyorder"] = validate.integer("polyorder", polyorder, low=0,
+                                                       high=window - 1)
+    if max_gap == 0 and smooth == "none":
+        return replace(track, processing=processing)
+
+    import xarray as xr
+    from movement import filtering
+
+    da = xr.DataArray(track.xy, dims=("time", "space"),
+                      coords={"time": track.time, "space": ["x", "y"]})
+    if max_gap:
+        da = filtering.interpolate_over_time(da, method="linear", max_gap=max_gap)
+    if smooth == "savgol":
+        da = filtering.savgol_filter(da, window, polyorder=polyorder)
+    elif smooth == "median":
+        da = filtering.rolling_filter(da, window, statistic="median")
+    xy = np.asarray(da.values, dtype=float)
+    xy[~np.isfinite(xy).all(axis=1)] = np.nan
+    return replace(track, xy=xy, processing=processing)
