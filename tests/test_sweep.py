@@ -225,7 +225,7 @@ def test_bad_input(tmp_path, kw, match):
 def test_unwritable_output_folder(tmp_path):
     blocker = tmp_path / "a-file"
     blocker.write_text("x")
-    with pytest.raises(ValueError, match=f"output folder {blocker / 'study'}"):
+    with pytest.raises(ValueError, match=f"out: {blocker / 'study'} is under {blocker}, which is a file"):
         sweep.run_sweep(blocker / "study", runs=1, groups=["fa-regular"], workers=1, **TINY)
 
 

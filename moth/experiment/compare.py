@@ -85,8 +85,6 @@ def find_tracks(source) -> list[dict]:
     ValueError
         If a manifest lacks ``file`` or ``treatment``, or no track is found (naming the source).
     """
-    import pandas as pd
-
     from moth.io import read_table
 
     source = Path(source)

@@ -48,7 +48,6 @@ from __future__ import annotations
 import dataclasses
 import fcntl
 import json
-import math
 import os
 import pathlib
 import sys
@@ -141,30 +140,27 @@ def _groups(groups) -> list:
     return list(dict.fromkeys(groups))  # drop repeats, keep order
 
 
-def _positive_int(name, value, minimum=1):
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name}: expected an integer ≥ {minimum}, got {value!r}")
-    return int(value)
+#: Most flights per group, and most workers, a sweep accepts.
+RUNS_MAX, WORKERS_MAX = 100_000, 1024
 
 
 def _check_options(runs, duration, samples, workers, seed, screen_steps):
-    runs = _positive_int("runs", runs)
-    samples = _positive_int("samples", samples)
-    workers = _positive_int("workers", workers)
-    seed = _positive_int("seed", seed, minimum=0)
+    from moth import validate
+
+    runs = validate.integer("runs", runs, low=1, high=RUNS_MAX)
+    samples = validate.integer("samples", samples, low=1)
+    workers = validate.integer("workers", workers, low=1, high=WORKERS_MAX)
+    seed = validate.seed("seed", seed)
     if screen_steps is not None:
-        screen_steps = _positive_int("screen_steps", screen_steps)
-    try:
-        duration = float(duration)
-    except (TypeError, ValueError):
-        raise ValueError(f"duration: expected a positive number of seconds, got {duration!r}") from None
-    if not (math.isfinite(duration) and duration > 0):
-        raise ValueError(f"duration: expected a positive number of seconds, got {duration!r}")
+        screen_steps = validate.integer("screen_steps", screen_steps, low=1)
+    duration = validate.number("duration", duration, low=0, low_open=True, unit="seconds")
     return runs, duration, samples, workers, seed, screen_steps
 
 
 def _prepare_out(out) -> pathlib.Path:
-    out = pathlib.Path(out)
+    from moth import validate
+
+    out = validate.output_dir("out", out)
     try:
         (out / "flights").mkdir(parents=True, exist_ok=True)
         probe = out / f".write-test-{os.getpid()}"
@@ -497,6 +493,12 @@ def run_sweep(out, runs: int = 40, duration: float = 10.0, samples: int = 2500, 
     if dask is not None and not (dask == "local" or "://" in str(dask)):
         raise ValueError(f"dask: expected 'local' or a scheduler address like tcp://host:8786, "
                          f"got {dask!r}")
+    from moth import validate
+    from moth.model import params
+
+    for g in groups:  # every flight's options, before any flight starts
+        validate.flight_arguments(params(*g.split("-")), duration, samples, horizon, execute, 0,
+                                  None, screen_steps, steps=steps)
     out = _prepare_out(out)
     lock = _acquire_lock(out / ".sweep.lock", out)
     try:
