@@ -296,7 +296,9 @@ def params(treatment: str = "fa", abdomen: str = "regular", toml: str | pathlib.
             file_values = tomllib.loads(path.read_text())
         except FileNotFoundError:
             raise FileNotFoundError(f"parameter file {path} does not exist") from None
-        except tomllib.TOMLDecodeError as exc:
+        except IsADirectoryError:
+            raise ValueError(f"parameter file {path}: is a folder; expected a TOML file") from None
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
             raise ValueError(f"parameter file {path}: not valid TOML ({exc})") from None
         treatment = file_values.pop("treatment", treatment)
         abdomen = file_values.pop("abdomen", abdomen)

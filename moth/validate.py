@@ -129,7 +129,7 @@ def weights(name, values: dict, known) -> dict:
 
 
 def input_path(name, path, kind: str = "file") -> pathlib.Path:
-    """An existing file (``kind="file"``) or folder (``kind="folder"``)."""
+    """An existing file (``kind="file"``), folder (``"folder"``) or either (``"file or folder"``)."""
     if path is None or str(path) == "":
         raise ValueError(f"{name}: expected a path to an existing {kind}, got an empty path")
     p = pathlib.Path(path)
@@ -202,7 +202,7 @@ def available_memory() -> int:
 
 
 def _count_text(n: int) -> str:
-    return str(n) if n < 10**9 else f"{float(n):.3g}"
+    return str(n) if n < 10**12 else f"{float(n):.3g}"
 
 
 def memory(name, needed: float, what: str) -> None:

@@ -85,11 +85,10 @@ def find_tracks(source) -> list[dict]:
     ValueError
         If a manifest lacks ``file`` or ``treatment``, or no track is found (naming the source).
     """
+    from moth import validate
     from moth.io import read_table
 
-    source = Path(source)
-    if not source.exists():
-        raise FileNotFoundError(f"{source}: no such folder or manifest")
+    source = validate.input_path("SOURCE", source, kind="folder or manifest CSV")
     if source.is_file():
         if source.suffix.lower() in (".h5", ".hdf5"):
             raise ValueError(f"{source}: a single track; expected a folder of tracks or a "

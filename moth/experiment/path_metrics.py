@@ -74,6 +74,22 @@ def _rms_norm(v: np.ndarray) -> float:
     return float(np.sqrt(np.mean(sq)))
 
 
+_QUIET = []
+
+
+def quiet_movement() -> None:
+    """Stop movement's logger writing to the console (its log file stays).
+
+    movement logs each error it raises to stderr as well; moth reports the
+    error itself, naming the file, in one line.
+    """
+    if not _QUIET:
+        from movement.utils.logging import logger
+
+        logger.configure(console=False)
+        _QUIET.append(True)
+
+
 def _derivative(a: np.ndarray, fps: float, order: int) -> np.ndarray:
     """Velocity (order 1) or acceleration (2) by :mod:`movement.kinematics` [L/s^order].
 
@@ -84,6 +100,7 @@ def _derivative(a: np.ndarray, fps: float, order: int) -> np.ndarray:
     import xarray as xr
     from movement.kinematics import compute_acceleration, compute_velocity
 
+    quiet_movement()
     da = xr.DataArray(a, dims=("time", "space"),
                       coords={"time": np.arange(len(a)) / fps, "space": ["x", "y"]})
     return (compute_velocity if order == 1 else compute_acceleration)(da).values[order:-order]

@@ -29,6 +29,7 @@ from moth.experiment.path_metrics import (
     box_dimension,
     duration,
     metrics,
+    quiet_movement,
     rms_acceleration,
     rms_velocity,
     spectrum,
@@ -245,6 +246,7 @@ def load_dlc(
     from movement.filtering import filter_by_confidence
     from movement.io import load_poses
 
+    quiet_movement()
     try:
         ds = load_poses.from_dlc_file(path)
         numeric = all(np.issubdtype(ds[v].dtype, np.number) for v in ("position", "confidence"))
@@ -352,6 +354,7 @@ def clean(track: Track, max_gap: int = 0, smooth: str = "none", window: int = 5,
     import xarray as xr
     from movement import filtering
 
+    quiet_movement()
     da = xr.DataArray(track.xy, dims=("time", "space"),
                       coords={"time": track.time, "space": ["x", "y"]})
     if max_gap:

@@ -61,7 +61,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import numbers
 
 import numpy as np
 import scipy.linalg
@@ -109,13 +108,14 @@ _OUTPUTS = STATE_NAMES + ("beta",)
 
 
 # -- validation ---------------------------------------------------------------
+#: Largest |angle| [rad] accepted for a pose (beyond it sin and cos lose their digits).
+ANGLE_MAX = 1000.0
+
+
 def _finite(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{name}: expected a finite number [rad], got {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ValueError(f"{name}: expected a finite number [rad], got {v!r}")
-    return v
+    from moth import validate
+
+    return validate.number(name, value, low=-ANGLE_MAX, high=ANGLE_MAX, unit="rad")
 
 
 def _check_params(p) -> Params:

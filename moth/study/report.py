@@ -341,8 +341,9 @@ def _representatives(df, study_dir):
 
 
 def _check_alpha(alpha, tracking_error_definition):
-    if not (isinstance(alpha, (int, float)) and 0 < alpha < 1):
-        raise ValueError(f"alpha: expected a number in (0, 1), got {alpha!r}")
+    from moth import validate
+
+    validate.number("alpha", alpha, low=0, high=1, low_open=True, high_open=True)
     if tracking_error_definition not in TE_COLUMNS:
         raise ValueError(f"tracking_error_definition: unknown {tracking_error_definition!r}; "
                          f"expected one of {', '.join(TE_COLUMNS)}")

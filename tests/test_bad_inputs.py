@@ -1,0 +1,320 @@
+"""Every `moth` command refuses bad input before any work: one line naming the field, exit 2.
+
+The table goes through every command with inputs of each kind: missing, empty,
+wrong type, out of range, non-finite, huge, corrupt file and wrong file kind.
+Placeholders in braces are files made by the ``files`` fixture.
+"""
+
+import pathlib
+
+import numpy as np
+import pandas as pd
+import pytest
+from test_blinding import make_videos
+from test_stiffness import write_trials
+from test_tracks import random_walk, write_dlc
+
+from moth import cli
+
+BIG = str(2**70)
+
+CASES = {
+    "derive": [
+        ("unknown option", ["--bogus"], "unrecognized arguments: --bogus"),
+        ("missing value", ["--root"], "--root: expected one argument"),
+        ("wrong folder", ["--root", "{dir}"], "no derive/ in"),
+    ],
+    "fly": [
+        ("missing value", ["--duration"], "--duration: expected one argument"),
+        ("empty", ["--duration", ""], "--duration: invalid float value: ''"),
+        ("wrong type", ["--samples", "many"], "--samples: invalid int value: 'many'"),
+        ("float seed", ["--seed", "1.5"], "--seed: invalid int value: '1.5'"),
+        ("out of range", ["--duration", "-1"], "duration: expected a number of seconds in (0, inf)"),
+        ("zero samples", ["--samples", "0"], "samples: expected an integer in [1, inf)"),
+        ("execute", ["--execute", "0"], "execute: expected a number in (0, 1], got 0.0"),
+        ("non-finite", ["--horizon", "inf"], "horizon: expected a number of seconds in (0, 1], got inf"),
+        ("nan", ["--duration", "nan"], "duration: expected a number of seconds in (0, inf), got nan"),
+        ("huge horizon", ["--horizon", "1e300"], "horizon: expected a number of seconds in (0, 1], "
+                                                 "got 1e+300"),
+        ("horizon past duration", ["--horizon", "0.5"], "is longer than the duration 0.01 s"),
+        ("huge samples", ["--samples", "1000000000"], "samples: a flight of 2 re-plans × 1000000000 "
+                                                      "samples needs about"),
+        ("huge duration", ["--duration", "1e300"], "duration: a flight of 2e+302 re-plans"),
+        ("huge seed", ["--seed", BIG], "seed: expected an integer in [0, 2^64), got " + BIG),
+        ("negative seed", ["--seed", "-1"], "seed: expected an integer in [0, 2^64), got -1"),
+        ("threads", ["--threads", "0"], "--threads: expected an integer in [1, "),
+        ("huge threads", ["--threads", "100000"], "--threads: expected an integer in [1, "),
+        ("treatment", ["--treatment", ""], "treatment: expected one of ['fa', 'fs', 'ua', 'us'], got ''"),
+        ("missing params", ["--params", "{missing}"], "parameter file {missing} does not exist"),
+        ("corrupt params", ["--params", "{binary}"], "parameter file {binary}: not valid TOML"),
+        ("params folder", ["--params", "{dir}"], "parameter file {dir}: is a folder"),
+        ("params non-finite dynamics", ["--params", "{kappa_huge}"],
+         "parameters: the dynamics are not finite at the initial state with kappa = 1e+100"),
+        ("params negative", ["--params", "{kappa_negative}"],
+         "kappa: expected a non-negative value, got -1.0"),
+        ("params wrong type", ["--params", "{kappa_text}"], "kappa: expected a number, got 'stiff'"),
+        ("out under a file", ["--out", "{text}/f.nc"], "--out: {text}/f.nc is under {text}, which is a file"),
+        ("out a folder", ["--out", "{dir}"], "--out: {dir} is a folder; expected a file name"),
+        ("out empty", ["--out", ""], "--out: . is a folder; expected a file name"),
+    ],
+    "plot": [
+        ("missing", [], "the following arguments are required: file"),
+        ("empty", [""], "FILE: . is a folder; expected a file"),
+        ("no such file", ["{missing}"], "FILE: {missing} does not exist"),
+        ("corrupt", ["{binary}"], "result file {binary} is truncated or corrupt"),
+        ("wrong kind: folder", ["{dir}"], "FILE: {dir} is a folder; expected a file"),
+        ("wrong kind: NetCDF", ["{other_nc}"], "result file {other_nc} is not a moth flight file"),
+        ("out under a file", ["{binary}", "--out", "{text}/x.png"], "--out: {text}/x.png is under {text}"),
+    ],
+    "modes": [
+        ("missing value", ["--theta"], "--theta: expected one argument"),
+        ("wrong type", ["--theta", "abc"], "--theta: invalid float value: 'abc'"),
+        ("non-finite", ["--theta", "inf"], "theta: expected a number of rad in [-1000, 1000], got inf"),
+        ("nan", ["--phi", "nan"], "phi: expected a number of rad in [-1000, 1000], got nan"),
+        ("huge", ["--phi", "1e300"], "phi: expected a number of rad in [-1000, 1000], got 1e+300"),
+        ("treatment", ["--treatment", "xx"], "treatment: expected one of"),
+        ("empty abdomen", ["--abdomen", ""], "abdomen: expected one of ['reduced', 'regular'], got ''"),
+        ("inertia", ["--inertia", "round"], "inertia_formula: expected 'spheroid' or 'paper'"),
+        ("plot onto a file", ["--plot", "{text}"], "--plot: {text} is an existing file; expected a folder"),
+    ],
+    "tracks": [
+        ("missing", [], "the following arguments are required: source"),
+        ("empty", [""], "SOURCE: expected a path to an existing folder or manifest CSV, got an empty"),
+        ("no such source", ["{missing}"], "SOURCE: {missing} does not exist"),
+        ("likelihood range", ["{tracks}", "--likelihood", "2"], "likelihood: expected a number in [0, 1], got 2.0"),
+        ("likelihood nan", ["{tracks}", "--likelihood", "nan"], "likelihood: expected a number in [0, 1], got nan"),
+        ("fps zero", ["{tracks}", "--fps", "0"], "fps: expected a number of frames/s in (0, inf), got 0.0"),
+        ("fps inf", ["{tracks}", "--fps", "inf"], "fps: expected a number of frames/s in (0, inf), got inf"),
+        ("fps wrong type", ["{tracks}", "--fps", "fast"], "--fps: invalid float value: 'fast'"),
+        ("scale", ["{tracks}", "--fps", "100", "--scale", "-1"], "scale: expected a number of cm per pixel in (0, inf)"),
+        ("window", ["{tracks}", "--fps", "100", "--window", "0"], "window: expected an integer in [2, 1e+06], got 0"),
+        ("huge window", ["{tracks}", "--fps", "100", "--window", BIG], "window: expected an integer in [2, 1e+06]"),
+        ("max gap", ["{tracks}", "--fps", "100", "--max-gap", "-1"], "max_gap: expected an integer in [0, inf)"),
+        ("smooth", ["{tracks}", "--smooth", "gauss"], "--smooth: invalid choice: 'gauss'"),
+        ("out a file", ["{tracks}", "--fps", "100", "--out", "{text}"],
+         "--out: {text} is an existing file; expected a folder"),
+        ("no frame rate", ["{tracks}", "--strict"], "no frame rate; expected --fps"),
+        ("corrupt track", ["{corrupt_tracks}", "--fps", "100"],
+         "no track could be analysed ({corrupt_tracks}/a/t.h5: malformed DeepLabCut file"),
+        ("non-numeric likelihood", ["{bad_likelihood}", "--fps", "100", "--strict"],
+         "non-numeric x, y or likelihood cells"),
+        ("wrong kind: manifest", ["{binary}"], "{binary}: not a readable manifest CSV"),
+        ("wrong kind: one track", ["{one_h5}"], "{one_h5}: a single track; expected a folder"),
+    ],
+    "incidence": [
+        ("missing", [], "the following arguments are required: YES/TOTAL"),
+        ("empty", ["", "1/2"], "count '' is not of the form YES/TOTAL"),
+        ("wrong type", ["a/b", "1/2"], "count 'a/b' is not of the form YES/TOTAL"),
+        ("out of range", ["5/3", "1/2"], "count 5/3: expected integers with 0 <= yes <= total"),
+        ("non-finite", ["inf/5", "1/2"], "count 'inf/5' is not of the form YES/TOTAL"),
+        ("huge", ["100000000000000000000/200000000000000000000", "1/2"], "0 < total <= 1e15"),
+    ],
+    "stiffness": [
+        ("missing", [], "the following arguments are required: directory"),
+        ("empty", [""], "DIR: expected a path to an existing folder, got an empty path"),
+        ("no such folder", ["{missing}"], "DIR: {missing} does not exist"),
+        ("wrong kind", ["{text}"], "DIR: {text} is a file; expected a folder"),
+        ("inertia nan", ["{lever}", "--inertia", "nan"], "--inertia: expected a number of g*cm^2 in [0, inf), got nan"),
+        ("inertia negative", ["{lever}", "--inertia", "-1"], "--inertia: expected a number of g*cm^2 in [0, inf)"),
+        ("inertia wrong type", ["{lever}", "--inertia", "heavy"], "--inertia: invalid float value"),
+        ("degree", ["{lever}", "--degree", "-1"], "--degree: expected an integer in [0, 10], got -1"),
+        ("huge degree", ["{lever}", "--degree", BIG], "--degree: expected an integer in [0, 10]"),
+        ("out a file", ["{lever}", "--out", "{text}"], "--out: {text} is an existing file"),
+        ("no listing", ["{dir}"], "{dir}/trials.csv: not found"),
+        ("corrupt listing", ["{corrupt_lever}"], "{corrupt_lever}/trials.csv: not a readable trials.csv"),
+        ("non-numeric trial", ["{text_lever}"], "trial_01.csv: column 'angle' holds non-numeric values"),
+        ("every trial constant", ["{flat_lever}"], "0 used, 4 refused"),
+    ],
+    "blind": [
+        ("missing out", ["{videos}"], "the following arguments are required: --out"),
+        ("empty", ["", "--out", "{new}"], "VIDEOS_DIR: expected a path to an existing folder, got an empty"),
+        ("no such folder", ["{missing}", "--out", "{new}"], "VIDEOS_DIR: {missing} does not exist"),
+        ("wrong kind", ["{text}", "--out", "{new}"], "VIDEOS_DIR: {text} is a file; expected a folder"),
+        ("no clips", ["{dir}", "--out", "{new}"], "{dir}: no clips found"),
+        ("seed wrong type", ["{videos}", "--out", "{new}", "--seed", "x"], "--seed: invalid int value"),
+        ("seed negative", ["{videos}", "--out", "{new}", "--seed", "-1"], "seed: expected an integer in [0, 2^64)"),
+        ("huge seed", ["{videos}", "--out", "{new}", "--seed", BIG], "seed: expected an integer in [0, 2^64)"),
+        ("out a file", ["{videos}", "--out", "{text}"], "--out: {text} is an existing file; expected a folder"),
+        ("key under a file", ["{videos}", "--out", "{new}", "--key", "{text}/k.csv"], "key: {text}/k.csv is under {text}"),
+        ("duplicated clip", ["{dup_videos}", "--out", "{new}"], "clip a.mp4 is listed twice"),
+        ("blank treatment", ["{blank_videos}", "--out", "{new}"], "blank treatment for b.mp4"),
+    ],
+    "unblind": [
+        ("missing key", ["{scores}"], "the following arguments are required: key"),
+        ("empty", ["", "{key}"], "SCORES: expected a path to an existing file, got an empty path"),
+        ("no such file", ["{scores}", "{missing}"], "KEY: {missing} does not exist"),
+        ("wrong kind", ["{dir}", "{key}"], "SCORES: {dir} is a folder; expected a file"),
+        ("corrupt scores", ["{binary}", "{key}"], "{binary}: not a readable scores CSV"),
+        ("corrupt key", ["{scores}", "{binary}"], "{binary}: not a readable key CSV"),
+        ("key of another blinding", ["{scores}", "{other_key}"], "but the key {other_key} is of blinding"),
+        ("edited key", ["{scores}", "{edited_key}"], "do not hash to its blinding"),
+        ("duplicated clip in key", ["{scores}", "{dup_key}"], "clip(s) listed more than once: clip_001.mp4"),
+        ("blank treatment in key", ["{scores}", "{blank_key}"], "clip clip_002.mp4 has a blank treatment"),
+        ("unknown clip", ["{unknown_scores}", "{key}"], "clip(s) not in the key"),
+        ("score twice", ["{twice_scores}", "{key}"], "scorer 'v1' scored clip 'clip_001.mp4' twice"),
+    ],
+    "sweep": [
+        ("missing out", ["--runs", "1"], "the following arguments are required: --out"),
+        ("runs zero", ["--out", "{new}", "--runs", "0"], "runs: expected an integer in [1, 100000], got 0"),
+        ("runs wrong type", ["--out", "{new}", "--runs", "few"], "--runs: invalid int value"),
+        ("huge runs", ["--out", "{new}", "--runs", "1000000000"], "runs: expected an integer in [1, 100000]"),
+        ("duration inf", ["--out", "{new}", "--duration", "inf"], "duration: expected a number of seconds in (0, inf), got inf"),
+        ("duration empty", ["--out", "{new}", "--duration", ""], "--duration: invalid float value: ''"),
+        ("huge samples", ["--out", "{new}", "--duration", "0.01", "--samples", "1000000000"],
+         "samples: a flight of 2 re-plans × 1000000000 samples needs about"),
+        ("huge seed", ["--out", "{new}", "--seed", BIG], "seed: expected an integer in [0, 2^64)"),
+        ("workers", ["--out", "{new}", "--workers", "0"], "workers: expected an integer in [1, 1024]"),
+        ("groups empty", ["--out", "{new}", "--groups", ""], "groups: expected at least one of"),
+        ("groups unknown", ["--out", "{new}", "--groups", "fa-tiny"], "unknown group 'fa-tiny'"),
+        ("dask", ["--out", "{new}", "--dask", "cluster"], "dask: expected 'local' or a scheduler address"),
+        ("screen steps", ["--out", "{new}", "--screen-steps", "0"], "screen_steps: expected an integer in [1, inf)"),
+        ("out a file", ["--out", "{text}"], "out: {text} is an existing file; expected a folder"),
+        ("out under a file", ["--out", "{text}/study"], "out: {text}/study is under {text}, which is a file"),
+    ],
+    "report": [
+        ("missing", [], "the following arguments are required: DIR"),
+        ("empty", [""], "DIR: expected a path to an existing folder, got an empty path"),
+        ("no such folder", ["{missing}"], "DIR: {missing} does not exist"),
+        ("wrong kind", ["{text}"], "DIR: {text} is a file; expected a folder"),
+        ("not a study", ["{dir}"], "manifest.json does not exist: not a study folder"),
+        ("corrupt manifest", ["{corrupt_study}"], "{corrupt_study}/manifest.json: unreadable manifest"),
+        ("alpha range", ["{dir}", "--alpha", "2"], "alpha: expected a number in (0, 1), got 2.0"),
+        ("alpha nan", ["{dir}", "--alpha", "nan"], "alpha: expected a number in (0, 1), got nan"),
+        ("alpha wrong type", ["{dir}", "--alpha", "small"], "--alpha: invalid float value"),
+    ],
+}
+
+
+def _blinded(root):
+    """A blinding of 4 clips: (videos, key, scores) and keys that do not belong to the scores."""
+    from moth.experiment.blinding import blind
+
+    make_videos(root / "v", groups=(("restricted", 2), ("sham", 2)))
+    res = blind(root / "v", root / "s", seed=1)
+    sheet = pd.read_csv(res.sheet_path, keep_default_na=False)
+    sheet["scorer"], sheet["score"] = "v1", ["yes", "no", "yes", "no"]
+    sheet.to_csv(root / "scores.csv", index=False)
+    other = blind(root / "v", root / "s2", seed=2).key_path  # same clip names, another blinding
+    key = pd.read_csv(res.key_path, dtype=str, keep_default_na=False)
+    edited = key.copy()
+    edited.loc[0, "treatment"] = "sham" if edited.loc[0, "treatment"] == "restricted" else "restricted"
+    edited.to_csv(root / "edited_key.csv", index=False)
+    dup = key.copy()
+    dup.loc[1, "clip"] = "clip_001.mp4"
+    dup.to_csv(root / "dup_key.csv", index=False)
+    blank = key.copy()
+    blank.loc[1, "treatment"] = " "
+    blank.to_csv(root / "blank_key.csv", index=False)
+    unknown = sheet.copy()
+    unknown.loc[0, "clip"] = "clip_999.mp4"
+    unknown.to_csv(root / "unknown_scores.csv", index=False)
+    pd.concat([sheet, sheet.iloc[:1]]).to_csv(root / "twice_scores.csv", index=False)
+    return {"videos": root / "v", "key": res.key_path, "scores": root / "scores.csv",
+            "other_key": other, "edited_key": root / "edited_key.csv",
+            "dup_key": root / "dup_key.csv", "blank_key": root / "blank_key.csv",
+            "unknown_scores": root / "unknown_scores.csv", "twice_scores": root / "twice_scores.csv"}
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    import xarray as xr
+
+    root = tmp_path_factory.mktemp("bad")
+    f = {"missing": root / "missing", "dir": root / "empty", "new": root / "new-out"}
+    f["dir"].mkdir()
+    f["text"] = root / "notes.txt"
+    f["text"].write_text("a plain text file\n")
+    f["binary"] = root / "garbage.bin"
+    f["binary"].write_bytes(bytes(range(256)) * 4)
+    for name, text in (("kappa_huge", "kappa = 1e100\n"), ("kappa_negative", "kappa = -1.0\n"),
+                       ("kappa_text", 'kappa = "stiff"\n')):
+        f[name] = root / f"{name}.toml"
+        f[name].write_text(text)
+    f["other_nc"] = root / "other.nc"
+    xr.Dataset({"v": ("t", np.arange(3.0))}).to_netcdf(f["other_nc"], engine="h5netcdf")
+    # tracks: a good set, a corrupt .h5, a CSV with a non-numeric likelihood cell
+    for g in ("a", "b"):
+        (root / "tracks" / g).mkdir(parents=True)
+        write_dlc(root / "tracks" / g / "t.csv", {"head": (random_walk(60, 1), np.ones(60))})
+    f["tracks"] = root / "tracks"
+    (root / "corrupt_tracks" / "a").mkdir(parents=True)
+    (root / "corrupt_tracks" / "a" / "t.h5").write_bytes(b"\x89HDF\r\n\x1a\n truncated")
+    f["corrupt_tracks"] = root / "corrupt_tracks"
+    (root / "bad_likelihood").mkdir()
+    good = write_dlc(root / "bad_likelihood" / "t.csv", {"head": (random_walk(60, 2), np.ones(60))})
+    lines = good.read_text().splitlines()
+    cells = lines[10].split(",")
+    cells[3] = "high"
+    lines[10] = ",".join(cells)
+    good.write_text("\n".join(lines) + "\n")
+    f["bad_likelihood"] = root / "bad_likelihood"
+    f["one_h5"] = write_dlc(root / "one.h5", {"head": (random_walk(60, 3), np.ones(60))})
+    # lever trials: good, corrupt listing, non-numeric trial, all constant
+    write_trials(root / "lever", [1, 5, 10, 20], duration=2.0)
+    f["lever"] = root / "lever"
+    write_trials(root / "corrupt_lever", [1, 5, 10, 20], duration=2.0)
+    (root / "corrupt_lever" / "trials.csv").write_bytes(bytes(range(256)))
+    f["corrupt_lever"] = root / "corrupt_lever"
+    write_trials(root / "text_lever", [1, 5, 10, 20], duration=2.0)
+    trial = pd.read_csv(root / "text_lever" / "trial_01.csv").astype({"angle": object})
+    trial.loc[3, "angle"] = "n/a?"
+    trial.to_csv(root / "text_lever" / "trial_01.csv", index=False)
+    f["text_lever"] = root / "text_lever"
+    write_trials(root / "flat_lever", [1, 5, 10, 20], duration=2.0)
+    for p in (root / "flat_lever").glob("trial_*.csv"):
+        trial = pd.read_csv(p)
+        trial["angle"] = 0.25
+        trial.to_csv(p, index=False)
+    f["flat_lever"] = root / "flat_lever"
+    # blinding
+    f.update(_blinded(root / "blinding"))
+    for name, rows in (("dup_videos", "a.mp4,x\na.mp4,y\n"), ("blank_videos", "a.mp4,x\nb.mp4,\n")):
+        (root / name).mkdir()
+        for clip in ("a.mp4", "b.mp4"):
+            (root / name / clip).write_bytes(b"video")
+        (root / name / "manifest.csv").write_text("file,treatment\n" + rows)
+        f[name] = root / name
+    (root / "corrupt_study").mkdir()
+    (root / "corrupt_study" / "manifest.json").write_text("{not json")
+    f["corrupt_study"] = root / "corrupt_study"
+    return {k: str(v) for k, v in f.items()}
+
+
+def test_every_command_is_in_the_table():
+    assert {m.rsplit(".", 1)[1] for m in cli.COMMANDS} == set(CASES)
+
+
+@pytest.mark.parametrize("command, argv, expected", [
+    pytest.param(cmd, argv, expected, id=f"{cmd}-{kind}")
+    for cmd, cases in CASES.items() for kind, argv, expected in cases])
+def test_bad_input_is_one_named_line_and_exit_2(command, argv, expected, files, capsys):
+    argv = [a.format(**files) for a in argv]
+    if command in ("fly", "sweep") and "--duration" not in argv:
+        argv += ["--duration", "0.01"]
+    if command in ("fly", "sweep"):
+        argv += ["--no-progress"]
+    with pytest.raises(SystemExit) if _argparse_error(expected) else _nothing() as exit_info:
+        rc = cli.main([command, *argv])
+    if exit_info is not None:
+        rc = exit_info.value.code
+    err = capsys.readouterr().err
+    assert rc == 2, err
+    assert "Traceback" not in err and err.count("\n") == 1, err
+    assert err.startswith((f"moth {command}: error: ", "moth: error: unrecognized arguments"))
+    assert expected.format(**files) in err
+    assert not pathlib.Path(files["new"]).exists()  # refused before anything was written
+
+
+_ARGPARSE = ("expected one argument", "invalid", "required", "unrecognized")
+
+
+def _argparse_error(expected):
+    return any(s in expected for s in _ARGPARSE)
+
+
+class _nothing:
+    def __enter__(self):
+        return None
+
+    def __exit__(self, *exc):
+        return False
