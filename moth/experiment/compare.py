@@ -236,6 +236,7 @@ def compare_tracks(source, bodypart: str = "head", individual: str | None = None
         settings["smooth_window_frames"] = smooth_window
         if smooth == "savgol":
             settings["polyorder"] = polyorder
+            settings["savgol_edge_mode"] = "nearest"
 
     rows, tracks, skipped = [], [], []
     for e in find_tracks(source):

@@ -322,7 +322,8 @@ def clean(track: Track, max_gap: int = 0, smooth: str = "none", window: int = 5,
         interpolation over time (:func:`movement.filtering.interpolate_over_time`);
         0 fills nothing. Longer gaps stay NaN.
     smooth : {"none", "savgol", "median"}
-        Savitzky–Golay (:func:`movement.filtering.savgol_filter`) or rolling
+        Savitzky–Golay (:func:`movement.filtering.savgol_filter`, edges in
+        scipy's "nearest" mode) or rolling
         median (:func:`movement.filtering.rolling_filter`) over ``window``
         frames, after the gap filling.
     window : int
@@ -348,6 +349,7 @@ def clean(track: Track, max_gap: int = 0, smooth: str = "none", window: int = 5,
         if smooth == "savgol":
             processing["polyorder"] = validate.integer("polyorder", polyorder, low=0,
                                                        high=window - 1)
+            processing["savgol_edge_mode"] = "nearest"
     if max_gap == 0 and smooth == "none":
         return replace(track, processing=processing)
 
@@ -360,7 +362,8 @@ def clean(track: Track, max_gap: int = 0, smooth: str = "none", window: int = 5,
     if max_gap:
         da = filtering.interpolate_over_time(da, method="linear", max_gap=max_gap)
     if smooth == "savgol":
-        da = filtering.savgol_filter(da, window, polyorder=polyorder)
+        # scipy's default edge mode ("interp") refuses NaN near the ends (a lost first frame)
+        da = filtering.savgol_filter(da, window, polyorder=polyorder, mode="nearest")
     elif smooth == "median":
         da = filtering.rolling_filter(da, window, statistic="median")
     xy = np.asarray(da.values, dtype=float)
