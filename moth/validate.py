@@ -76,7 +76,7 @@ def number(name, value, *, low=None, high=None, low_open=False, high_open=False,
     """
     what = f"a number{' of ' + unit if unit else ''} in {_interval(low, high, low_open, high_open)}"
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{name}: expected {what}, got {value!r}")  # noqa: TRY004 - one error kind
+        raise ValueError(f"{name}: expected {what}, got {value!r}")
     v = float(value)
     if not math.isfinite(v) or (low is not None and (v < low or (low_open and v == low))) or (
             high is not None and (v > high or (high_open and v == high))):
@@ -88,7 +88,7 @@ def integer(name, value, *, low=None, high=None) -> int:
     """An integer (Python or numpy, not a bool or a float) in ``[low, high]``."""
     what = f"an integer in {_interval(low, high, False, False)}"
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise ValueError(f"{name}: expected {what}, got {value!r}")  # noqa: TRY004 - one error kind
+        raise ValueError(f"{name}: expected {what}, got {value!r}")
     v = int(value)
     if (low is not None and v < low) or (high is not None and v > high):
         raise ValueError(f"{name}: expected {what}, got {value!r}")
@@ -118,7 +118,7 @@ def choice(name, value, options):
 def weights(name, values: dict, known) -> dict:
     """Loss weights: a mapping of known names to finite numbers ≥ 0."""
     if not isinstance(values, dict):
-        raise ValueError(f"{name}: expected a dict of name -> weight, got {values!r}")  # noqa: TRY004
+        raise ValueError(f"{name}: expected a dict of name -> weight, got {values!r}")
     unknown = sorted(set(values) - set(known))
     if unknown:
         raise ValueError(f"{name}: unknown names {unknown}; expected {sorted(known)}")
@@ -259,7 +259,7 @@ def flight_arguments(params, duration, samples, horizon, execute, seed_value, we
     from moth.model import Params
 
     if not isinstance(params, Params):
-        raise ValueError("params: expected a moth.model.Params from moth.model.params()")  # noqa: TRY004
+        raise ValueError("params: expected a moth.model.Params from moth.model.params()")
     duration = number("duration", duration, low=0, low_open=True, unit="seconds")
     samples = integer("samples", samples, low=1)
     horizon = number("horizon", horizon, low=0, high=HORIZON_MAX, low_open=True, unit="seconds")
