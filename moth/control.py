@@ -148,7 +148,7 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
         If every sample of a re-plan diverged; ``.flight`` has the flight so far.
     """
     validate.flight_arguments(params, duration, samples, horizon, execute, seed, weights,
-                              screen_steps, y0, box, steps)
+                              screen_steps, y0, steps, known_weights=WEIGHTS)
     box = control_box(box)
     if weights is not None:
         unknown = set(weights) - set(_W_INDEX)

@@ -223,7 +223,7 @@ HORIZON_MAX = 1.0
 
 
 def flight_arguments(params, duration, samples, horizon, execute, seed_value, weight_values,
-                     screen_steps, y0=None, box=None, steps=None) -> None:
+                     screen_steps, y0=None, steps=None, known_weights=()) -> None:
     """Check the arguments of :func:`moth.control.fly` before anything is allocated.
 
     Parameters
@@ -240,15 +240,15 @@ def flight_arguments(params, duration, samples, horizon, execute, seed_value, we
     seed_value : int
         In [0, 2^64).
     weight_values : dict or None
-        Loss weights, each finite and ≥ 0.
+        Loss weights, each finite and ≥ 0, named in ``known_weights``.
     screen_steps : int or None
         Screening steps per horizon, ≥ 1.
     y0 : array (8,), optional
         Initial state, finite; default at rest with θ₀, φ₀ of ``params``.
-    box : moth.control.ControlBox, optional
-        Control ranges (default the paper's).
     steps : int, optional
         Accurate steps per horizon, ≥ 1 (default 20 µs steps).
+    known_weights : collection of str
+        The loss-weight names (:data:`moth.control.WEIGHTS`).
 
     Raises
     ------
@@ -266,9 +266,7 @@ def flight_arguments(params, duration, samples, horizon, execute, seed_value, we
     execute = number("execute", execute, low=0, high=1, low_open=True)
     seed("seed", seed_value)
     if weight_values is not None:
-        from moth.control import WEIGHTS
-
-        weights("weights", weight_values, WEIGHTS)
+        weights("weights", weight_values, known_weights)
     if screen_steps is not None:
         integer("screen_steps", screen_steps, low=1)
     if execute * horizon > duration * (1 + 1e-9):
@@ -288,19 +286,18 @@ def flight_arguments(params, duration, samples, horizon, execute, seed_value, we
     memory("samples" if samples * BYTES_PER_SAMPLE > replans * BYTES_PER_REPLAN else "duration",
            samples * BYTES_PER_SAMPLE + replans * BYTES_PER_REPLAN,
            f"a flight of {_count_text(replans)} re-plans × {_count_text(samples)} samples")
-    from moth.control import ControlBox
     from moth.integrate import DEFAULT_STEPS
 
-    box = (box or ControlBox()).validated()
-    dynamics(params, y, box, 0.02 / DEFAULT_STEPS if steps is None else horizon / steps)
+    dynamics(params, y, 0.02 / DEFAULT_STEPS if steps is None else horizon / steps)
 
 
-def dynamics(params, y0, box, step: float) -> None:
+def dynamics(params, y0, step: float) -> None:
     """Refuse parameters that make the dynamics non-finite at the initial state.
 
     The right-hand side and the Jacobian at ``y0`` and one integration step of
-    ``step`` seconds are evaluated for the zero control and the 16 corners of
-    the control box. If any is not finite, each parameter that differs from the
+    ``step`` seconds are evaluated with zero controls (the controls are the
+    controller's business: a sample that diverges is discarded). If any is not
+    finite, each parameter that differs from the
     default of its treatment and abdomen is reset in turn; the message names
     those whose reset makes the dynamics finite (or all that differ).
 
@@ -309,7 +306,6 @@ def dynamics(params, y0, box, step: float) -> None:
     params : moth.model.Params
     y0 : array (8,)
         Initial state [cm, rad, cm/s, rad/s].
-    box : moth.control.ControlBox
     step : float
         One step of the accurate setting [s].
 
@@ -320,13 +316,11 @@ def dynamics(params, y0, box, step: float) -> None:
         expected ..."``.
     """
     import dataclasses
-    import itertools
 
     from moth.model import Params
 
     y = np.asarray(y0, dtype=float)
-    ranges = [box.F, box.alpha, box.tau_abdo, box.tau_wing]
-    u = np.array([(0.0, 0.0, 0.0, 0.0), *itertools.product(*ranges)], dtype=float)
+    u = np.zeros((1, 4))
     if finite_dynamics(params, y, u, step):
         return
     base = dataclasses.replace(Params(treatment=params.treatment, abdomen=params.abdomen),
