@@ -41,44 +41,19 @@ import time
 import numpy as np
 
 from moth import goal as goal_mod
-from moth import metrics
+from moth import metrics, validate
+from moth.boxes import PRESETS, ControlBox, control_box
 from moth.flight import Flight
 from moth.integrate import ACCURATE_TOL
 from moth.selection import MID_STEPS, SAFETY, SCREEN_STEPS, select, weighted_loss
 from moth.model import Params
 
-__all__ = ["WEIGHTS", "ControlBox", "Flight", "FlightError", "draw_controls", "fly", "loss"]
+__all__ = ["PRESETS", "WEIGHTS", "ControlBox", "Flight", "FlightError", "control_box", "draw_controls",
+           "fly", "loss"]
 
 #: Loss weights of Table A3, by state variable (docs/decisions.md §D8). φ and φ̇ are not penalised.
 WEIGHTS = {"x": 1e9, "y": 1e10, "theta": 1e10, "xd": 1e-5, "yd": 1e-5, "thetad": 1e8}
 _W_INDEX = {"x": 0, "y": 1, "theta": 2, "xd": 4, "yd": 5, "thetad": 6}
-
-
-@dataclasses.dataclass(frozen=True)
-class ControlBox:
-    """Ranges of the uniformly drawn controls (docs/decisions.md §D7).
-
-    F in dyn (44 300 dyn = 0.443 N), α in rad, torques in dyn·cm (1e5 dyn·cm = 0.01 N·m).
-    The torque ranges are symmetric: a one-signed torque cannot correct both ways.
-    """
-
-    F: tuple = (0.0, 44300.0)
-    alpha: tuple = (0.0, 2 * math.pi)
-    tau_abdo: tuple = (-1e5, 1e5)
-    tau_wing: tuple = (-1e5, 1e5)
-
-    def validated(self) -> ControlBox:
-        for name in ("F", "alpha", "tau_abdo", "tau_wing"):
-            lo_hi = getattr(self, name)
-            try:
-                lo, hi = (float(v) for v in lo_hi)
-            except (TypeError, ValueError):
-                raise ValueError(f"box.{name}: expected a (low, high) pair, got {lo_hi!r}") from None
-            if not (math.isfinite(lo) and math.isfinite(hi)):
-                raise ValueError(f"box.{name}: expected finite bounds, got {lo_hi!r}")
-            if not hi > lo:
-                raise ValueError(f"box.{name}: empty range ({lo}, {hi}); expected low < high")
-        return self
 
 
 def draw_controls(rng: np.random.Generator, n: int, box: ControlBox, wing_torque: bool) -> np.ndarray:
@@ -112,20 +87,11 @@ class FlightError(RuntimeError):
         self.flight = flight
 
 
-def _validate(duration, samples, horizon, execute, screen_steps, mid_steps, tol, safety):
-    if isinstance(samples, bool) or int(samples) != samples or samples < 1:
-        raise ValueError(f"samples: expected an integer ≥ 1, got {samples!r}")
-    if not (math.isfinite(horizon) and horizon > 0):
-        raise ValueError(f"horizon: expected a positive number of seconds, got {horizon!r}")
-    if not (math.isfinite(execute) and 0 < execute <= 1):
-        raise ValueError(f"execute: expected a fraction in (0, 1], got {execute!r}")
-    if not (math.isfinite(duration) and duration > 0):
-        raise ValueError(f"duration: expected a positive number of seconds, got {duration!r}")
-    for name, v in (("screen_steps", screen_steps), ("mid_steps", mid_steps)):
-        if v is not None and (isinstance(v, bool) or int(v) != v or v < 1):
-            raise ValueError(f"{name}: expected a positive integer or None, got {v!r}")
-    if not (math.isfinite(tol) and 0 < tol < 1):
-        raise ValueError(f"tol: expected a number in (0, 1), got {tol!r}")
+def _check_selection(mid_steps, tol, safety):
+    """The selection's settings (the other arguments are checked by moth.validate)."""
+    if mid_steps is not None:
+        validate.integer("mid_steps", mid_steps, low=1)
+    validate.number("tol", tol, low=0, high=1, low_open=True, high_open=True)
     try:
         ok = len(safety) == 2 and all(math.isfinite(v) and v >= 1 for v in safety)
     except TypeError:
@@ -136,7 +102,7 @@ def _validate(duration, samples, horizon, execute, screen_steps, mid_steps, tol,
 
 def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: float = 0.02,
         execute: float = 0.25, seed: int = 0, weights: dict | None = None,
-        box: ControlBox | None = None, screen_steps: int | None = SCREEN_STEPS,
+        box: ControlBox | str | None = None, screen_steps: int | None = SCREEN_STEPS,
         mid_steps: int | None = MID_STEPS, tol: float = ACCURATE_TOL, safety: tuple = SAFETY,
         y0=None, progress: bool = False) -> Flight:
     """Fly the moth after the flower for ``duration`` seconds.
@@ -156,8 +122,9 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
         Fixes the whole flight.
     weights : dict, optional
         Loss weights by state name (x, y, theta, xd, yd, thetad); default Table A3.
-    box : ControlBox, optional
-        Control ranges; default the `paper-text` box (docs/decisions.md §D7).
+    box : str or ControlBox, optional
+        Control ranges: a preset name (``"paper-text"``, the default, or ``"authors-code"``)
+        or a box (:func:`control_box`; docs/decisions.md §D7).
     screen_steps, mid_steps : int or None
         Fixed steps per horizon of the selection's cheap tiers (see
         :mod:`moth.selection`); None skips a tier; both None integrate every
@@ -169,7 +136,8 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
     y0 : array (8,), optional
         Initial state; default at rest at the origin, θ₀ = params.theta0, φ₀ = params.phi0.
     progress : bool
-        Show a progress bar (tqdm).
+        Show progress on stderr (:func:`moth.progress.progress`: a tqdm bar on a
+        terminal, plain lines in logs).
 
     Returns
     -------
@@ -182,14 +150,10 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
     FlightError
         If every sample of a re-plan diverged; ``.flight`` has the flight so far.
     """
-    if not isinstance(params, Params):
-        raise ValueError("params: expected a moth.model.Params from moth.model.params()")
-    box = (box or ControlBox()).validated()
-    if weights is not None:
-        unknown = set(weights) - set(_W_INDEX)
-        if unknown:
-            raise ValueError(f"weights: unknown names {sorted(unknown)}; expected {sorted(_W_INDEX)}")
-    _validate(duration, samples, horizon, execute, screen_steps, mid_steps, tol, safety)
+    validate.flight_arguments(params, duration, samples, horizon, execute, seed, weights,
+                              screen_steps, y0, known_weights=WEIGHTS)
+    box = control_box(box)
+    _check_selection(mid_steps, tol, safety)
     samples = int(samples)
     screen_steps = None if screen_steps is None else int(screen_steps)
     mid_steps = None if mid_steps is None else int(mid_steps)
@@ -215,7 +179,7 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
                 "screen_steps": screen_steps if screen_steps is not None else -1,
                 "mid_steps": mid_steps if mid_steps is not None else -1,
                 "tol": float(tol), "safety": [float(v) for v in safety], "weights": dict(weights or WEIGHTS),
-                "box": {k: [float(x) for x in v] for k, v in dataclasses.asdict(box).items()}}
+                "box": box.as_dict()}
 
     def result(k, complete):
         start, end = states[:k], predicted[:k]
@@ -229,10 +193,9 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
                       params=params, settings=settings, seed=seed,
                       wall_time=time.perf_counter() - t0, complete=complete)
 
-    bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=n, unit="replan", desc=params.group, leave=False)
+    from moth.progress import progress as make_progress
+
+    bar = make_progress(n, params.group, unit="replan", enabled=progress)
     t0 = time.perf_counter()
     try:
         for k in range(n):
@@ -250,9 +213,7 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
             losses[k] = sel.loss
             y = sel.at.copy()
             states[k + 1] = y
-            if bar is not None:
-                bar.update(1)
+            bar.update(1)
     finally:
-        if bar is not None:
-            bar.close()
+        bar.close()
     return result(n, True)

@@ -13,7 +13,11 @@ import os
 import pathlib
 import tempfile
 
-__all__ = ["ResultFileError", "atomic_output", "atomic_write", "json_safe"]
+__all__ = ["OUTPUTS_LISTING", "ResultFileError", "atomic_output", "atomic_write", "json_safe",
+           "output_folder", "read_table", "remove_temporaries", "temporary_glob"]
+
+#: Marks a temporary file of :func:`atomic_output`: ``.<name>.<random>.tmp<suffix>``.
+_TMP_MARK = ".tmp"
 
 
 class ResultFileError(ValueError):
@@ -26,6 +30,30 @@ def _umask() -> int:
     return mask
 
 
+def temporary_glob(path) -> str:
+    """The glob pattern (relative to ``path``'s folder) of :func:`atomic_output`'s temporaries for ``path``.
+
+    A temporary is named ``.<name>.<random>.tmp<suffix>``, e.g. ``.run-003.nc.k2j3h.tmp.nc``
+    for ``run-003.nc``: hidden, never matched by ``run-*.nc``, and with the target's suffix.
+    """
+    path = pathlib.Path(path)
+    return f".{path.name}.*{_TMP_MARK}{path.suffix}"
+
+
+def remove_temporaries(path) -> list:
+    """Remove the temporaries that a killed writer of ``path`` left beside it; return their paths.
+
+    Call it only while no other process may be writing ``path`` (e.g. under a study's lock).
+    """
+    path = pathlib.Path(path)
+    if not path.parent.is_dir():
+        return []
+    removed = sorted(path.parent.glob(temporary_glob(path)))
+    for tmp in removed:
+        tmp.unlink(missing_ok=True)
+    return removed
+
+
 @contextlib.contextmanager
 def atomic_output(path):
     """Yield a temporary path beside ``path``; move it into place on success.
@@ -33,12 +61,13 @@ def atomic_output(path):
     The temporary file lives in the same folder (so :func:`os.replace` is
     atomic), keeps the suffix (so writers that infer a format from it still
     work) and gets ordinary permissions (mkstemp's are 0600). On error it is
-    removed and ``path`` is left untouched.
+    removed and ``path`` is left untouched; a writer killed outright leaves it,
+    named as :func:`temporary_glob` says, for :func:`remove_temporaries`.
     """
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix or ".tmp",
-                               dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f"{_TMP_MARK}{path.suffix}",
+                               dir=path.parent)  # matches temporary_glob(path)
     os.close(fd)
     os.chmod(tmp, 0o666 & ~_umask())
     try:
@@ -81,3 +110,79 @@ def json_safe(obj):
     if isinstance(obj, float):
         return obj if math.isfinite(obj) else None
     return obj
+
+
+def read_table(path, what: str = "CSV table", **kwargs):
+    """Read a CSV with :func:`pandas.read_csv`; a missing, empty, binary or malformed file is named.
+
+    Parameters
+    ----------
+    path : path
+    what : str
+        What the file should be, for the message (e.g. ``"scores CSV"``).
+    **kwargs
+        Passed to :func:`pandas.read_csv`.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``path`` does not exist.
+    ValueError
+        ``"{path}: not a readable {what} (...)"`` for a folder, an empty, binary or malformed file.
+    """
+    import pandas as pd
+
+    path = pathlib.Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: does not exist; expected a {what}")
+    if path.is_dir():
+        raise ValueError(f"{path}: is a folder; expected a {what}")
+    try:
+        return pd.read_csv(path, **kwargs)
+    except (UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError, ValueError) as exc:
+        raise ValueError(f"{path}: not a readable {what} ({' '.join(str(exc).split())})") from None
+
+
+#: The listing of the files a command wrote into an output folder (see :func:`output_folder`).
+OUTPUTS_LISTING = ".moth-outputs.json"
+
+
+@contextlib.contextmanager
+def output_folder(folder, record: bool = True):
+    """Write a command's set of result files into ``folder`` as one set.
+
+    Yields a staging folder (hidden, inside ``folder``) to write the files
+    into by name. On success every staged file replaces its namesake in
+    ``folder`` (:func:`os.replace`), files that the previous run listed in
+    ``folder/.moth-outputs.json`` but this run did not write are removed, and
+    the listing is rewritten: a rerun leaves no stale result beside the new
+    ones. Files the listing does not name (the user's own) are never touched.
+    On error the staging folder is removed and ``folder`` is left as it was.
+    With ``record=False`` no listing is kept (nothing is ever removed), for a
+    folder that must hold only what is handed out, such as blinded clips.
+    """
+    import json
+    import shutil
+
+    folder = pathlib.Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    stage = pathlib.Path(tempfile.mkdtemp(prefix=".staging-", dir=folder))
+    try:
+        yield stage
+        listing = folder / OUTPUTS_LISTING
+        try:
+            previous = set(json.loads(listing.read_text())["files"])
+        except (OSError, ValueError, KeyError, TypeError):
+            previous = set()
+        written = sorted(p.name for p in stage.iterdir() if p.is_file())
+        for name in written:
+            os.chmod(stage / name, 0o666 & ~_umask())
+            os.replace(stage / name, folder / name)
+        for name in sorted(previous - set(written)):
+            if pathlib.Path(name).name == name:  # a plain file name, never a path elsewhere
+                (folder / name).unlink(missing_ok=True)
+        if record:
+            text = json.dumps({"files": written}, indent=1) + "\n"
+            atomic_write(listing, lambda tmp: tmp.write_text(text))
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
