@@ -34,7 +34,6 @@ independently, so the flight is identical at any thread count.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 
@@ -45,8 +44,8 @@ from moth import metrics, validate
 from moth.boxes import PRESETS, ControlBox, control_box
 from moth.flight import Flight
 from moth.integrate import ACCURATE_TOL
-from moth.selection import MID_STEPS, SAFETY, SCREEN_STEPS, select, weighted_loss
 from moth.model import Params
+from moth.selection import MID_STEPS, SAFETY, SCREEN_STEPS, select, weighted_loss
 
 __all__ = ["PRESETS", "WEIGHTS", "ControlBox", "Flight", "FlightError", "control_box", "draw_controls",
            "fly", "loss"]

@@ -199,7 +199,7 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
             raise ValueError(f"fractions: {f!r} is not in (0, 1]")
         if steps is not None and abs(f * steps - round(f * steps)) > 1e-9:
             raise ValueError(f"fractions: {f!r} × steps ({steps}) must be an integer step in (0, steps]")
-    marks = sorted(set(float(f) for f in fractions) | {1.0})
+    marks = sorted({float(f) for f in fractions} | {1.0})
     slot = {f: i for i, f in enumerate(marks)}
     out = np.empty((n, len(marks), 8))
     ok = np.empty(n, dtype=np.bool_)
@@ -214,7 +214,7 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
                                   err, nst, gam, a, C, m, e)
     else:
         steps = int(steps)
-        record = np.array([int(round(f * steps)) for f in marks], dtype=np.int64)
+        record = np.array([round(f * steps) for f in marks], dtype=np.int64)
         if method == "ros34pw2":
             rosenbrock.fixed_batch(y0, ub, c, duration / steps, steps, record, out, ok, err,
                                    int(jac_every), full, gam, a, C, m, e)

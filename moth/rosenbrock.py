@@ -481,7 +481,7 @@ def _finite_lanes(y, bad, n):
         v = 0.0
         for k in range(8):
             v += y[k * _L + lane]
-        if not (v - v == 0.0):
+        if v - v != 0.0:  # inf or NaN
             bad[lane] = 1
 
 
@@ -637,7 +637,7 @@ def adaptive_batch(y0, ub_in, c, t_rec, tol, h0, max_steps, out, ok, err, nsteps
                     if hl >= hnext[lane]:  # not a step shortened to land on a record time
                         hnext[lane] = hl * fac
                 else:
-                    fac = 0.2 if en != en else max(0.2, min(0.9, 0.9 * en ** (-1.0 / 3.0)))
+                    fac = 0.2 if math.isnan(en) else max(0.2, min(0.9, 0.9 * en ** (-1.0 / 3.0)))
                     hnext[lane] = hl * fac
                 if done[lane] == 0 and (count[lane] >= max_steps or hnext[lane] < hmin):
                     bad[lane] = 1

@@ -136,9 +136,9 @@ def main(argv=None) -> int:
         f = fly(pg, duration=10.0, samples=2500, seed=0, box=box)
         wall = time.perf_counter() - t
         s = f.summary()
-        rows.append((label, "", "", f"{wall:.1f} s wall (target ≤ {target} s); "
+        rows.append((label, "", "", (f"{wall:.1f} s wall (target ≤ {target} s); "
                      f"{authors_flight / wall:.0f}× the authors' method; accurate per re-plan "
-                     f"median {s['refined_median']:.0f}, max {s['refined_max']}"))
+                     f"median {s['refined_median']:.0f}, max {s['refined_max']}")))
 
     if not args.quick:
         flight_row("paper-scale flight, fa-regular, paper-text (10 s, 2500)", "fa", "regular",
@@ -168,9 +168,9 @@ def main(argv=None) -> int:
             r = integrate.rollout(Y0, ua, 0.02, pa, fractions=(0.25,), full=True)
             err = np.maximum(scaled_error(r.end, ref[:, 1]), scaled_error(r.at[0.25], ref[:, 0]))
             rows.append((f"accurate setting vs Radau, {ab}, {name}", "", "",
-                         f"max {np.max(err):.1e} (limit 1e-5) over {len(ua)} controls, "
-                         f"max |φ̇| {np.max(np.abs(ref[:, 1, 7])):.0f} rad/s, "
-                         f"steps median {np.median(r.steps):.0f}, max {r.steps.max()}"))
+                         (f"max {np.max(err):.1e} (limit 1e-5) over {len(ua)} controls, "
+                          f"max |φ̇| {np.max(np.abs(ref[:, 1, 7])):.0f} rad/s, "
+                          f"steps median {np.median(r.steps):.0f}, max {r.steps.max()}")))
 
     # -- the certificate at states of real flights ---------------------------------------
     w = _weight_vector()

@@ -1,8 +1,8 @@
 """The branch-free sin/cos of the lane kernels against numpy's libm."""
 
 import numpy as np
-
 from moth.generated.lanes import LANES
+
 from moth.sincos import trig_lanes
 
 

@@ -365,9 +365,10 @@ def test_resume_without_manifest_checks_every_file(serial, tmp_path, change, mat
 def test_check_settings():
     from moth.control import control_box
 
-    rec = {"duration": 0.02, "samples": 20, "refine": 8, "box": control_box().as_dict()}
-    assert sweep.check_settings(rec, {"duration": 0.02, "samples": 20, "refine": 8,
-                                      "box": control_box(), "steps": None}) == []
-    assert sweep.check_settings({**rec, "samples": 5, "refine": 5}, {"samples": 5, "refine": 8}) == []
+    rec = {"duration": 0.02, "samples": 20, "mid_steps": 40, "tol": 1e-7, "safety": [50.0, 20.0],
+           "box": control_box().as_dict()}
+    assert sweep.check_settings(rec, {"duration": 0.02, "samples": 20, "mid_steps": 40,
+                                      "tol": 1e-7, "box": control_box(), "steps": None}) == []
+    assert sweep.check_settings(rec, {"tol": 1e-6}) == ["tol: 1e-07 there, 1e-06 now"]
     d = sweep.check_settings({"samples": 20}, {"samples": 20, "box": control_box()})
     assert d == [f"box: not recorded there, {control_box().describe()} now"]

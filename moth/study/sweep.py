@@ -498,9 +498,11 @@ def run_sweep(out, runs: int = 40, duration: float = 10.0, samples: int = 2500, 
     if dask is not None and not (dask == "local" or "://" in str(dask)):
         raise ValueError(f"dask: expected 'local' or a scheduler address like tcp://host:8786, "
                          f"got {dask!r}")
-    mid_steps = MID_STEPS if mid_steps is None else _positive_int("mid_steps", mid_steps)
-    tol = ACCURATE_TOL if tol is None else float(tol)
     from moth import validate
+
+    mid_steps = MID_STEPS if mid_steps is None else validate.integer("mid_steps", mid_steps, low=1)
+    tol = ACCURATE_TOL if tol is None else validate.number("tol", tol, low=0, high=1,
+                                                             low_open=True, high_open=True)
     from moth.model import params
 
     for g in groups:  # every flight's options, before any flight starts
