@@ -11,7 +11,7 @@ import argparse
 import importlib
 import sys
 
-__all__ = ["COMMANDS", "main"]
+__all__ = ["COMMANDS", "HELP_GROUPS", "main"]
 
 #: Subcommand modules, in the order ``moth --help`` lists them.
 COMMANDS = [
@@ -27,6 +27,31 @@ COMMANDS = [
     "moth.commands.sweep",
     "moth.commands.report",
 ]
+
+
+#: How ``moth --help`` groups the subcommands (by name); anything else goes under "other".
+HELP_GROUPS = {
+    "simulate": ("fly", "plot"),
+    "study": ("sweep", "report"),
+    "modal": ("modes",),
+    "experiment": ("tracks", "stiffness", "incidence", "blind", "unblind"),
+    "source checkout": ("derive",),
+}
+
+
+def _grouped(entries) -> str:
+    """The command listing of ``moth --help``: one titled block per :data:`HELP_GROUPS` group."""
+    width = max((len(name) for name, _ in entries), default=0) + 2
+    helps = dict(entries)
+    known = {n for names in HELP_GROUPS.values() for n in names}
+    blocks = [*HELP_GROUPS.items(), ("other", tuple(n for n, _ in entries if n not in known))]
+    lines = []
+    for title, names in blocks:
+        present = [n for n in names if n in helps]
+        if present:
+            lines.append(f"{title}:")
+            lines += [f"  {n:<{width}}{helps[n]}" for n in present]
+    return "\n".join(lines)
 
 
 class UserError(Exception):
@@ -49,15 +74,23 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = _Parser(
         prog="moth",
+        usage="moth [-h] [--version] COMMAND ...",
         description="Derive, simulate and analyse the two-body hawkmoth flight model.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"moth {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    # the listing is the grouped epilog below, so argparse's own flat list is suppressed
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", help=argparse.SUPPRESS)
+    entries = []
     for name in COMMANDS:
         mod = importlib.import_module(name)
-        p = sub.add_parser(mod.NAME, help=mod.HELP, description=mod.__doc__)
+        p = sub.add_parser(mod.NAME, description=mod.__doc__,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
         mod.add_arguments(p)
         p.set_defaults(_run=mod.run)
+        entries.append((mod.NAME, mod.HELP))
+    parser.epilog = ("commands (`moth COMMAND --help` for its options):\n"
+                     + "\n".join("  " + line for line in _grouped(entries).splitlines()))
     return parser
 
 

@@ -74,3 +74,30 @@ def test_fly_saves_the_flight_so_far_when_every_sample_diverges(tmp_path, monkey
     assert "saving the flight so far" in capsys.readouterr().err
     back = load_flight(out)
     assert back.complete is False and len(back.loss) == len(partial.loss)
+
+
+def test_fly_without_out_saves_to_a_named_file_and_says_so(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["fly", "--duration", "0.1", "--samples", "10", "--seed", "3",
+                 "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "wrote flight-fa-regular-seed3.nc" in out
+    assert "body lengths" in out and "(dimensionless)" in out
+    assert load_flight(tmp_path / "flight-fa-regular-seed3.nc").seed == 3
+
+
+def test_very_short_duration_warns(tmp_path, capsys):
+    out = tmp_path / "f.nc"
+    assert main(["fly", "--duration", "0.001", "--samples", "10", "--out", str(out),
+                 "--no-progress"]) == 0
+    err = capsys.readouterr().err
+    assert "not a whole number of 5 ms re-plans; flying 1 re-plan = 0.005 s" in err
+    assert "too short to show tracking" in err
+    assert len(load_flight(out).loss) == 1
+
+
+def test_progress_off_a_terminal_is_plain_lines(tmp_path, capsys):
+    assert main(["fly", "--duration", "0.1", "--samples", "10", "--out", str(tmp_path / "f.nc")]) == 0
+    err = capsys.readouterr().err
+    assert "\r" not in err
+    assert "fa-regular: 20/20 replans (100 %)" in err

@@ -1,6 +1,7 @@
 """Tests of moth.experiment.incidence and `moth incidence`."""
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -76,3 +77,27 @@ def test_cli_incidence(monkeypatch, capsys):
     assert res["yes"] == [7, 18] and res["total"] == [40, 37]
     assert cli.main(["incidence", "7/40", "18of37"]) == 2
     assert "18of37" in capsys.readouterr().err
+
+
+def test_proportions_and_odds_ratio_with_woolf_ci(monkeypatch, capsys):
+    r = incidence([(7, 40), (18, 37)])
+    assert r.proportions == pytest.approx([7 / 40, 18 / 37])
+    o = r.odds_ratio()
+    # by hand: (7/33) / (18/19); se = sqrt(1/7 + 1/33 + 1/18 + 1/19)
+    se = math.sqrt(1 / 7 + 1 / 33 + 1 / 18 + 1 / 19)
+    assert o["odds_ratio"] == pytest.approx((7 / 33) / (18 / 19), rel=1e-12)
+    assert o["ci_low"] == pytest.approx(o["odds_ratio"] * math.exp(-1.959963984540054 * se))
+    assert o["ci_high"] == pytest.approx(o["odds_ratio"] * math.exp(1.959963984540054 * se))
+    from scipy.stats.contingency import odds_ratio  # the same sample OR and log CI
+
+    ref = odds_ratio([[7, 33], [18, 19]], kind="sample")
+    assert (o["ci_low"], o["ci_high"]) == pytest.approx(tuple(ref.confidence_interval()))
+    assert not o["corrected"]
+    z = incidence([(0, 10), (5, 10)]).odds_ratio()
+    assert z["corrected"] and z["odds_ratio"] == pytest.approx((0.5 / 10.5) / (5.5 / 5.5))
+    assert incidence([(1, 4), (2, 4), (3, 4)]).odds_ratio() is None
+    monkeypatch.setattr(cli, "COMMANDS", ["moth.commands.incidence"])
+    assert cli.main(["incidence", "7/40", "18/37"]) == 0
+    out = capsys.readouterr().out
+    assert "group 1: 7 of 40 yes (17.5 %)" in out and "group 2: 18 of 37 yes (48.6 %)" in out
+    assert "odds ratio (group 1 vs 2) = 0.224, 95% CI 0.0792 to 0.633" in out

@@ -6,7 +6,10 @@ with its units), all parameters, the settings, the seed, the package version
 and the generated-code hash. How the paper's open points are settled (units,
 inertia, drag, controls, loss weights, metrics): docs/decisions.md §D1–§D9. If every sample of a
 re-plan diverges, the flight so far is saved (marked incomplete) and the
-command exits with status 1.
+command exits with status 1. Without ``--out`` the file is
+``flight-<group>-seed<seed>.nc`` in the current folder; the command says where it
+went. A flight of fewer than 20 re-plans (0.1 s), or not a whole number of them,
+gets a warning.
 """
 
 from __future__ import annotations
@@ -43,9 +46,35 @@ def add_arguments(p):
                    help="override the wing force range [dyn]")
     p.add_argument("--params", type=pathlib.Path, default=None, help="TOML file of parameter overrides")
     p.add_argument("--threads", type=int, default=None, help="numba threads (default all cores)")
-    p.add_argument("--out", type=pathlib.Path, default=None, help="result file (.nc)")
+    p.add_argument("--out", type=pathlib.Path, default=None,
+                   help="result file (.nc; default flight-<group>-seed<seed>.nc here)")
     p.add_argument("--json", action="store_true", help="print a one-line JSON summary")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+#: Flights shorter than this many re-plans get a warning: they show little tracking.
+SHORT_REPLANS = 20
+
+
+def _warn_short(duration, horizon, execute) -> None:
+    """Warn on stderr when the flight is very short or not a whole number of re-plans."""
+    import math
+
+    try:
+        dt = float(execute) * float(horizon)
+        n = math.ceil(float(duration) / dt - 1e-9)
+    except (TypeError, ValueError, ZeroDivisionError, OverflowError):
+        return  # the library names the bad value
+    if not (n >= 1 and dt > 0):
+        return
+    flown = n * dt
+    if flown > float(duration) * (1 + 1e-9):
+        print(f"moth fly: warning: --duration {duration:g} s is not a whole number of "
+              f"{dt * 1e3:g} ms re-plans; flying {n} re-plan{'s' * (n != 1)} = {flown:g} s",
+              file=sys.stderr)
+    if n < SHORT_REPLANS:
+        print(f"moth fly: warning: {n} re-plan{'s' * (n != 1)} ({flown:g} s) is too short "
+              f"to show tracking; the paper flies 10 s (2000 re-plans)", file=sys.stderr)
 
 
 def run(args) -> int:
@@ -57,36 +86,35 @@ def run(args) -> int:
     from moth.model import params
 
     p = params(args.treatment, args.abdomen, toml=args.params)
-    if args.out is not None:
-        validate.output_file("--out", args.out)
+    out = pathlib.Path(args.out or f"flight-{p.group}-seed{args.seed}.nc")
+    validate.output_file("--out", out)
     if args.threads is not None:
         validate.integer("--threads", args.threads, low=1, high=numba.config.NUMBA_NUM_THREADS)
         integrate.set_threads(args.threads)
     box = control_box(args.box, tau_abdo=args.tau_abdo, tau_wing=args.tau_wing, F=args.force)
     screen = integrate.SCREEN_STEPS if args.screen_steps is None else (args.screen_steps or None)
+    _warn_short(args.duration, args.horizon, args.execute)
     status = 0
     try:
         flight = fly(p, duration=args.duration, samples=args.samples, horizon=args.horizon,
                      execute=args.execute, seed=args.seed, screen_steps=screen, refine=args.refine,
-                     box=box,
-                     progress=not args.no_progress and sys.stderr.isatty())
+                     box=box, progress=not args.no_progress)
     except FlightError as exc:
         print(f"moth fly: {exc}; saving the flight so far", file=sys.stderr)
         flight, status = exc.flight, 1
-    if args.out is not None:
-        save_flight(flight, args.out)
+    save_flight(flight, out)
     summary = flight.summary()
     if args.json:
         print(json.dumps(summary, sort_keys=True))
+        print(f"moth fly: wrote {out}", file=sys.stderr)
     else:
         print(f"{summary['group']} seed {summary['seed']}: {summary['replans']} re-plans in "
               f"{summary['wall_time_s']:.1f} s, box {box.describe()}")
-        print(f"  tracking error   mean {summary['tracking_error_mean']:.4g}  "
-              f"median {summary['tracking_error_median']:.4g}")
+        print(f"  tracking error    mean {summary['tracking_error_mean']:.4g}  "
+              f"median {summary['tracking_error_median']:.4g} body lengths")
         print(f"  cost of transport mean {summary['cost_of_transport_mean']:.4g}  "
-              f"median {summary['cost_of_transport_median']:.4g}")
+              f"median {summary['cost_of_transport_median']:.4g} (dimensionless)")
         print(f"  refined samples per re-plan min {summary['refined_min']}  "
               f"median {summary['refined_median']}  max {summary['refined_max']}")
-        if args.out is not None:
-            print(f"  wrote {args.out}")
+        print(f"  wrote {out}")
     return status

@@ -26,5 +26,9 @@ def run(args) -> int:
     from moth.experiment.incidence import incidence, parse_count
 
     result = incidence([parse_count(c) for c in args.counts], yates=args.yates, fisher=args.fisher)
-    print(json.dumps(result.as_dict(), indent=2) if args.json else result)
+    if args.json:
+        print(json.dumps(result.as_dict(), indent=2))
+    else:
+        print("\n".join(result.proportion_lines()))
+        print(result)
     return 0

@@ -4,7 +4,10 @@ The paper compared flight incidence, 7 of 40 restricted trials against 18 of
 37 sham trials, by a chi-squared test without continuity correction:
 chi2(1, N = 77) = 8.5053, P = 0.003541 ("Moth free flight: incidence of
 flight"). :func:`incidence` reproduces that and optionally adds Fisher's exact
-test.
+test. It also gives each group's proportion and, for two groups, the effect
+size: the odds ratio of yes in the first group against the second, with
+Woolf's (log) 95 % confidence interval (paper's counts: 0.224, 95 % CI 0.079 to
+0.633).
 """
 
 from __future__ import annotations
@@ -48,6 +51,47 @@ class IncidenceResult:
     fisher_p: float | None
     table: np.ndarray
 
+    def proportion_lines(self) -> list:
+        """One line per group: "group 1: 7 of 40 yes (17.5 %)"."""
+        return [f"group {k}: {y} of {y + n} yes ({100 * y / (y + n):.1f} %)"
+                for k, (y, n) in enumerate(self.table, start=1)]
+
+    @property
+    def proportions(self) -> list:
+        """Yes / total per group (dimensionless, 0 to 1)."""
+        return [float(y / (y + n)) for y, n in self.table]
+
+    def odds_ratio(self, confidence: float = 0.95) -> dict | None:
+        """Odds ratio of yes, first group against the second, with Woolf's log CI (2 groups).
+
+        OR = (a / b) / (c / d) for the table [[a, b], [c, d]] (yes, no per group);
+        CI exp(ln OR ± z √(1/a + 1/b + 1/c + 1/d)). With a zero cell 0.5 is added to
+        every cell first (Haldane–Anscombe; ``corrected`` is then True).
+
+        Returns
+        -------
+        dict or None
+            ``odds_ratio``, ``ci_low``, ``ci_high``, ``confidence``, ``corrected``,
+            ``groups`` ("1 vs 2"); None unless there are exactly two groups.
+        """
+        import math
+
+        from scipy.stats import norm
+
+        if self.table.shape != (2, 2):
+            return None
+        cells = self.table.astype(float)
+        corrected = bool((cells == 0).any())
+        if corrected:
+            cells = cells + 0.5
+        (a, b), (c, d) = cells
+        or_ = (a * d) / (b * c)
+        se = math.sqrt(1 / a + 1 / b + 1 / c + 1 / d)
+        z = float(norm.ppf(0.5 + confidence / 2))
+        return {"odds_ratio": or_, "ci_low": math.exp(math.log(or_) - z * se),
+                "ci_high": math.exp(math.log(or_) + z * se), "confidence": confidence,
+                "corrected": corrected, "groups": "1 vs 2"}
+
     def as_dict(self) -> dict:
         """Plain-Python form (JSON-ready)."""
         return {
@@ -59,15 +103,24 @@ class IncidenceResult:
             "fisher_p": self.fisher_p,
             "yes": [int(v) for v in self.table[:, 0]],
             "total": [int(v) for v in self.table.sum(axis=1)],
+            "proportions": self.proportions,
+            "odds_ratio": self.odds_ratio(),
         }
 
     def __str__(self) -> str:
+        lines = []
         s = f"chi2({self.df}, N={self.n}) = {self.chi2:.4f}, P = {self.p:.4g}"
         if self.yates:
             s += " (Yates)"
         if self.fisher_p is not None:
             s += f"; Fisher's exact P = {self.fisher_p:.4g}"
-        return s
+        lines.append(s)
+        o = self.odds_ratio()
+        if o is not None:
+            lines.append(f"odds ratio (group 1 vs 2) = {o['odds_ratio']:.3g}, "
+                         f"{o['confidence']:.0%} CI {o['ci_low']:.3g} to {o['ci_high']:.3g} (Woolf"
+                         + (", 0.5 added to every cell" if o["corrected"] else "") + ")")
+        return "\n".join(lines)
 
 
 def parse_count(text: str) -> tuple[int, int]:
