@@ -9,6 +9,9 @@ Writes into --out (default demo-out/):
                  and a summary table (summary.md);
 4. study/      — a small sweep of the eight groups and its report (Fig. 3).
 
+summary.md says first what flights this short can and cannot show and points to
+the committed paper-scale result (docs/results/).
+
 Usage: python scripts/demo.py [--out DIR] [--duration S] [--samples N] [--skip-study]
 """
 
@@ -64,18 +67,26 @@ def derivation_checks(out: pathlib.Path) -> list[str]:
     return lines
 
 
+RESULTS = HERE.parent / "docs" / "results"
+HEADER = [("| group | re-plans | tracking error, mean [body lengths] | tracking error, median "
+           "[body lengths] | cost of transport, mean (dimensionless) | cost of transport, median "
+           "(dimensionless) | wall time [s] |"),
+          "| --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
+
+
 def flights(out: pathlib.Path, duration: float, samples: int) -> list[str]:
+    """One flight per group: result file, Fig. A2 panels, and a table (printed as it goes)."""
     from moth.control import fly
     from moth.flight import save_flight
     from moth.model import GROUPS, params
     from moth.plots import flight_panels
 
     out.mkdir(parents=True, exist_ok=True)
-    rows = ["| group | re-plans | tracking error mean | median | CoT mean | CoT median | wall [s] |",
-            "| --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    rows = list(HEADER)
+    print("\n".join(rows), flush=True)
     for group in GROUPS:
         t, a = group.split("-")
-        f = fly(params(t, a), duration=duration, samples=samples, seed=0)
+        f = fly(params(t, a), duration=duration, samples=samples, seed=0, progress=True)
         save_flight(f, out / f"{group}.nc")
         flight_panels(f, out / f"{group}.png")
         s = f.summary()
@@ -83,9 +94,60 @@ def flights(out: pathlib.Path, duration: float, samples: int) -> list[str]:
                     f"{s['tracking_error_median']:.4f} | {s['cost_of_transport_mean']:.3g} | "
                     f"{s['cost_of_transport_median']:.3g} | {s['wall_time_s']:.1f} |")
         print(rows[-1], flush=True)
-    text = [f"# One flight per group ({duration} s, {samples} samples per re-plan, seed 0)", ""] + rows
+    text = [f"# One flight per group ({duration:g} s, {samples} samples per re-plan, seed 0)", "",
+            *caveat(duration), "", *rows]
     (out / "summary.md").write_text("\n".join(text) + "\n")
     return text
+
+
+def committed_results():
+    """The committed study in docs/results: (folder name, group → median of the per-flight
+    mean tracking error [body lengths], flights per group, flight time [s]), or None."""
+    import pandas as pd
+
+    for d in sorted(RESULTS.glob("*/flights.csv")):
+        df = pd.read_csv(d)
+        if "tracking_error_mean" in df and len(df):
+            ok = df[df["complete"]]
+            med = ok.groupby("group")["tracking_error_mean"].median()
+            runs = int(ok.groupby("group").size().min())
+            secs = float(ok["flight_time_s"].median())
+            return d.parent.name, {str(g): float(v) for g, v in med.items()}, runs, secs
+    return None
+
+
+def caveat(duration: float) -> list[str]:
+    """What flights of ``duration`` seconds can and cannot show, and where the real result is."""
+    replans = round(duration / 0.005)
+    lines = [
+        (f"**Read this before the table.** Each demo flight is {duration:g} s ({replans} re-plans "
+        "of 5 ms); the paper's flights are 10 s (2000 re-plans), 40 per group."),
+        "",
+        ("- *What these short flights can show*: that the derived model, the integrator and the "
+        "tracker run end to end; how each treatment starts to follow the flower (the panels, "
+        "`flights/<group>.png`); the result-file format; the cost of a flight."),
+        ("- *What they cannot show*: which treatment tracks best. The underactuated (ua, us) "
+        "moths fail slowly: the abdomen drifts and then spins over seconds, so in the first "
+        "half second they can even look better than the fully actuated ones; the ranking "
+        "below can be the opposite of the 10 s result. One flight per group has no spread, so "
+        "there are no statistics; and the abdomen-spin claim needs seconds of flight."),
+    ]
+    res = committed_results()
+    if res is not None:
+        name, med, runs, secs = res
+        best = sorted(med, key=med.get)
+        lines += [
+            (f"- *The paper-scale result* is committed in `docs/results/{name}/report.md` "
+            f"({secs:g} s flights at the paper's settings, {runs} per group, with Fig. 3, the "
+            f"statistics and the paper's claims). There the "
+            f"median tracking error is lowest for {best[0]} ({med[best[0]]:.3g} body lengths) "
+            f"and {best[1]} ({med[best[1]]:.3g}), and highest for {best[-1]} "
+            f"({med[best[-1]]:.3g} body lengths)."),
+        ]
+    else:
+        lines.append("- *The paper-scale result*: `moth sweep --runs 40 --duration 10 --samples "
+                     "2500 --out study/` then `moth report study/`.")
+    return lines
 
 
 def main(argv=None) -> int:
@@ -105,17 +167,26 @@ def main(argv=None) -> int:
     subprocess.run([sys.executable, str(HERE / "modal_report.py"), "--out", str(out / "modes")], check=True)
     modes = json.loads((out / "modes" / "modes.json").read_text())
     reg = modes["regular"]
-    summary += ["# Modes (paper's pose, regular abdomen)", "",
-                (f"- lowest nonzero undamped frequency: {reg['lowest_nonzero_hz']:.3f} Hz "
-                 f"(paper: {reg['paper_hz']} Hz); all: {reg['frequencies_hz']}"),
-                "- details and assumptions: modes/", ""]
+    red = modes["reduced"]
+    summary += ["# Modes (paper's pose)", "",
+                (f"- regular abdomen: lowest nonzero undamped frequency "
+                 f"{reg['lowest_nonzero_text']} (paper: {reg['paper_hz']} Hz); all: "
+                 f"{', '.join(reg['frequencies_text'])}"),
+                (f"- reduced abdomen: lowest nonzero {red['lowest_nonzero_text']}; all: "
+                 f"{', '.join(red['frequencies_text'])}"),
+                "- details, figures and assumptions: modes/", ""]
     print("== one flight per group")
     summary += flights(out / "flights", args.duration, args.samples) + [""]
     study = HERE / "study_demo.py"
     if not args.skip_study and study.exists():
         print("== small study")
         subprocess.run([sys.executable, str(study), "--out", str(out / "study")], check=True)
-        summary += ["# Small study", "", "See study/report.md (Fig. 3 boxplots, statistics, claims).", ""]
+        summary += ["# Small study", "",
+                    ("study/report.md: the study pipeline (sweep → report with Fig. 3, the "
+                     "statistics and the paper's claims) on 3 flights of 1 s per group. Like the "
+                     "flights above it is too short and too small to test the paper's claims: "
+                     "most verdicts are 'inconclusive' by design. The paper-scale study is "
+                     "in docs/results/."), ""]
     summary.append(f"Total wall time: {time.perf_counter() - t0:.0f} s")
     (out / "summary.md").write_text("\n".join(summary) + "\n")
     print(f"wrote {out / 'summary.md'}")
