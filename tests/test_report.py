@@ -209,3 +209,19 @@ def test_report_refuses_file_in_another_groups_folder(two_studies, tmp_path):
     shutil.copy(sweep.flight_path(work, "fa-regular", 0), misplaced)
     with pytest.raises(ValueError, match=f"{misplaced} is not run 1 of fa-regular"):
         report.write_report(work)
+def test_walkthrough_covers_the_toolkit_and_can_run_with_nbconvert():
+    """The walkthrough uses the library (no hand plotting), opens its result file with xarray,
+    covers the experimental analyses, cleans up its folder; nbconvert comes with the dev extra."""
+    import pathlib
+    import shutil
+    import sys
+
+    nb = json.loads((pathlib.Path(__file__).parents[1] / "notebooks" / "walkthrough.ipynb")
+                    .read_text())
+    src = "\n".join("".join(c["source"]) for c in nb["cells"] if c["cell_type"] == "code")
+    for needle in ("modal.", "fly(", "to_xarray()", "xr.open_dataset", "flight_panels(",
+                   "run_sweep(", "write_report(", "compare_tracks(", "analyse_directory(",
+                   "incidence(", "work_dir.cleanup()"):
+        assert needle in src, needle
+    assert "plt.subplots" not in src and "mkdtemp" not in src
+    assert shutil.which("jupyter-nbconvert", path=str(pathlib.Path(sys.executable).parent))
