@@ -463,8 +463,9 @@ def write_report(study_dir, alpha: float = 0.05, out=None,
         rows.append([g, len(dd), miqr(te_key), te["letters"].get(g, ""), miqr(COT),
                      cot["letters"].get(g, ""), f"{s.get('full_turn', 0)}/{s.get('n', 0)}",
                      _fmt(s.get("rate_median", math.nan))])
-    md += [_table(["group", "flights", "tracking error", "letters", "cost of transport", "letters",
-                   "abdomen full turn", "abdomen rate [rad/s]"], rows), ""]
+    md += [_table(["group", "flights", "tracking error [body lengths]", "letters",
+                   "cost of transport (dimensionless)", "letters", "abdomen full turn",
+                   "abdomen rate [rad/s]"], rows), ""]
 
     md += ["## Kruskal–Wallis", "", _table(
         ["per-flight metric", "χ² (H)", "df", "P", "η²", "n", "paper"],
