@@ -1,7 +1,9 @@
-"""Quantities with their units on the command line.
+"""Quantities on the command line: their units and what they amount to.
 
 An angle is given as ``45deg``, ``45°`` or ``0.785rad`` (:func:`parse_angle`); a
-bare number is refused, because 45 would otherwise silently be 45 rad.
+bare number is refused, because 45 would otherwise silently be 45 rad. A flight
+duration is flown in whole re-plans; :func:`duration_warnings` says when that
+differs from what was asked, or is too short to show tracking.
 """
 
 from __future__ import annotations
@@ -9,7 +11,39 @@ from __future__ import annotations
 import math
 import re
 
-__all__ = ["parse_angle"]
+__all__ = ["SHORT_REPLANS", "duration_warnings", "parse_angle"]
+
+#: Flights of fewer re-plans than this get a warning: they show little tracking.
+SHORT_REPLANS = 20
+
+
+def duration_warnings(duration, horizon: float = 0.02, execute: float = 0.25) -> list:
+    """Warnings for a flight of ``duration`` [s] re-planned every ``execute × horizon`` [s].
+
+    The flight is flown in whole re-plans (the number rounded up); a warning says so
+    when that is longer than asked, and another when there are fewer than
+    :data:`SHORT_REPLANS` re-plans. Bad values give no warning (the flight names them).
+
+    >>> duration_warnings(0.001)[0]
+    'duration 0.001 s is not a whole number of 5 ms re-plans; flying 1 re-plan = 0.005 s'
+    >>> duration_warnings(10.0)
+    []
+    """
+    try:
+        dt = float(execute) * float(horizon)
+        n = math.ceil(float(duration) / dt - 1e-9)
+    except (TypeError, ValueError, ZeroDivisionError, OverflowError):
+        return []
+    if not (n >= 1 and dt > 0):
+        return []
+    out, flown, s = [], n * dt, "s" * (n != 1)
+    if flown > float(duration) * (1 + 1e-9):
+        out.append(f"duration {float(duration):g} s is not a whole number of {dt * 1e3:g} ms "
+                   f"re-plans; flying {n} re-plan{s} = {flown:g} s")
+    if n < SHORT_REPLANS:
+        out.append(f"{n} re-plan{s} ({flown:g} s) is too short to show tracking; the paper "
+                   "flies 10 s (2000 re-plans)")
+    return out
 
 _ANGLE = re.compile(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(deg|°|rad)\s*")
 

@@ -91,7 +91,7 @@ def test_very_short_duration_warns(tmp_path, capsys):
     assert main(["fly", "--duration", "0.001", "--samples", "10", "--out", str(out),
                  "--no-progress"]) == 0
     err = capsys.readouterr().err
-    assert "not a whole number of 5 ms re-plans; flying 1 re-plan = 0.005 s" in err
+    assert "duration 0.001 s is not a whole number of 5 ms re-plans; flying 1 re-plan = 0.005 s" in err
     assert "too short to show tracking" in err
     assert len(load_flight(out).loss) == 1
 

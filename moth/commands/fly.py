@@ -52,31 +52,6 @@ def add_arguments(p):
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-#: Flights shorter than this many re-plans get a warning: they show little tracking.
-SHORT_REPLANS = 20
-
-
-def _warn_short(duration, horizon, execute) -> None:
-    """Warn on stderr when the flight is very short or not a whole number of re-plans."""
-    import math
-
-    try:
-        dt = float(execute) * float(horizon)
-        n = math.ceil(float(duration) / dt - 1e-9)
-    except (TypeError, ValueError, ZeroDivisionError, OverflowError):
-        return  # the library names the bad value
-    if not (n >= 1 and dt > 0):
-        return
-    flown = n * dt
-    if flown > float(duration) * (1 + 1e-9):
-        print(f"moth fly: warning: --duration {duration:g} s is not a whole number of "
-              f"{dt * 1e3:g} ms re-plans; flying {n} re-plan{'s' * (n != 1)} = {flown:g} s",
-              file=sys.stderr)
-    if n < SHORT_REPLANS:
-        print(f"moth fly: warning: {n} re-plan{'s' * (n != 1)} ({flown:g} s) is too short "
-              f"to show tracking; the paper flies 10 s (2000 re-plans)", file=sys.stderr)
-
-
 def run(args) -> int:
     import numba
 
@@ -93,7 +68,10 @@ def run(args) -> int:
         integrate.set_threads(args.threads)
     box = control_box(args.box, tau_abdo=args.tau_abdo, tau_wing=args.tau_wing, F=args.force)
     screen = integrate.SCREEN_STEPS if args.screen_steps is None else (args.screen_steps or None)
-    _warn_short(args.duration, args.horizon, args.execute)
+    from moth.units import duration_warnings
+
+    for msg in duration_warnings(args.duration, args.horizon, args.execute):
+        print(f"moth fly: warning: {msg}", file=sys.stderr)
     status = 0
     try:
         flight = fly(p, duration=args.duration, samples=args.samples, horizon=args.horizon,
