@@ -209,6 +209,8 @@ def test_report_refuses_file_in_another_groups_folder(two_studies, tmp_path):
     shutil.copy(sweep.flight_path(work, "fa-regular", 0), misplaced)
     with pytest.raises(ValueError, match=f"{misplaced} is not run 1 of fa-regular"):
         report.write_report(work)
+
+
 def test_walkthrough_covers_the_toolkit_and_can_run_with_nbconvert():
     """The walkthrough uses the library (no hand plotting), opens its result file with xarray,
     covers the experimental analyses, cleans up its folder; nbconvert comes with the dev extra."""

@@ -63,7 +63,7 @@ def _boxes(ax, df, value, letters, title, ylabel):
         ax.plot(x0 + rng.uniform(-0.15, 0.15, d.size), d, ".", color="C0", alpha=0.6, ms=4)
     if log:
         ax.set_yscale("log")
-        ylabel += ", log scale"
+        ylabel = f"{ylabel}, log scale" if ylabel else "log scale"
     tr = blended_transform_factory(ax.transData, ax.transAxes)
     for x0, g, d in zip(xs, groups, data):
         ax.text(x0, 1.01, letters.get(g, "") if d.size else "n/a", transform=tr, ha="center",

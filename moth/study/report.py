@@ -523,7 +523,7 @@ def write_report(study_dir, alpha: float = 0.05, out=None,
     js = {"settings": sc, "claims": cl,
           "metrics": {k: {kk: vv for kk, vv in m.items()} for k, m in an["metrics"].items()},
           "mannwhitney": {f"{v}/{t}": r for (v, t), r in an["mannwhitney"].items()},
-          "spin": an["spin"], "figures": {k: str(v) for k, v in figs.items()}}
+          "spin": an["spin"], "figures": {k: str(v) for k, v in figs.items() if v is not None}}
     atomic_write(d / "report.json",
                  lambda tmp: tmp.write_text(json.dumps(json_safe(js), indent=1, allow_nan=False)))
     return d / "report.md"
