@@ -280,19 +280,18 @@ def compare_tracks(source, bodypart: str = "head", individual: str | None = None
 
 
 def metric_units(length_unit: str = "px") -> dict:
-    """Axis label of each metric in :data:`METRICS`, with its unit (``length_unit`` for lengths).
+    """Axis label of each metric in :data:`METRICS`, with its unit from :data:`UNITS`.
 
-    >>> metric_units("mm")["rms_velocity"]
-    'RMS velocity [mm/s]'
+    >>> metric_units("mm")["rms_velocity"], metric_units()["tortuosity"]
+    ('RMS velocity [mm/s]', 'tortuosity (dimensionless)')
     """
-    L = length_unit
-    return {"rms_velocity": f"RMS velocity [{L}/s]",
-            "rms_acceleration": f"RMS acceleration [{L}/s²]",
-            "tortuosity": "tortuosity (dimensionless)",
-            "box_dimension": "box dimension (dimensionless)",
-            "spectral_slope": "spectral slope (dimensionless, log–log)",
-            "spectral_intercept": f"spectral intercept [log10 {L}²/Hz]",
-            "duration": "duration [s]"}
+    names = {"rms_velocity": "RMS velocity", "rms_acceleration": "RMS acceleration"}
+    out = {}
+    for m in METRICS:
+        u = UNITS[m].replace("L", length_unit).replace("^2", "²")
+        name = names.get(m, m.replace("_", " "))
+        out[m] = f"{name} (dimensionless)" if u == "1" else f"{name} [{u}]"
+    return out
 
 
 def _given(entry: dict, name: str) -> bool:
