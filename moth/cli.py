@@ -84,7 +84,7 @@ def build_parser() -> argparse.ArgumentParser:
     entries = []
     for name in COMMANDS:
         mod = importlib.import_module(name)
-        p = sub.add_parser(mod.NAME, description=mod.__doc__,
+        p = sub.add_parser(mod.NAME, prog=f"moth {mod.NAME}", description=mod.__doc__,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
         mod.add_arguments(p)
         p.set_defaults(_run=mod.run)

@@ -88,12 +88,16 @@ def test_fly_without_out_saves_to_a_named_file_and_says_so(tmp_path, monkeypatch
 
 def test_very_short_duration_warns(tmp_path, capsys):
     out = tmp_path / "f.nc"
-    assert main(["fly", "--duration", "0.001", "--samples", "10", "--out", str(out),
+    assert main(["fly", "--duration", "0.006", "--samples", "10", "--out", str(out),
                  "--no-progress"]) == 0
     err = capsys.readouterr().err
-    assert "duration 0.001 s is not a whole number of 5 ms re-plans; flying 1 re-plan = 0.005 s" in err
+    assert ("duration 0.006 s is not a whole number of 5 ms re-plans; flying 2 re-plans = "
+            "0.01 s") in err
     assert "too short to show tracking" in err
-    assert len(load_flight(out).loss) == 1
+    assert len(load_flight(out).loss) == 2
+    assert main(["fly", "--duration", "0.2", "--samples", "10", "--out", str(out),
+                 "--no-progress"]) == 0
+    assert "warning" not in capsys.readouterr().err  # 40 whole re-plans: no warning
 
 
 def test_progress_off_a_terminal_is_plain_lines(tmp_path, capsys):

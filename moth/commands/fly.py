@@ -68,10 +68,6 @@ def run(args) -> int:
         integrate.set_threads(args.threads)
     box = control_box(args.box, tau_abdo=args.tau_abdo, tau_wing=args.tau_wing, F=args.force)
     screen = integrate.SCREEN_STEPS if args.screen_steps is None else (args.screen_steps or None)
-    from moth.units import duration_warnings
-
-    for msg in duration_warnings(args.duration, args.horizon, args.execute):
-        print(f"moth fly: warning: {msg}", file=sys.stderr)
     status = 0
     try:
         flight = fly(p, duration=args.duration, samples=args.samples, horizon=args.horizon,
@@ -81,6 +77,10 @@ def run(args) -> int:
         print(f"moth fly: {exc}; saving the flight so far", file=sys.stderr)
         flight, status = exc.flight, 1
     save_flight(flight, out)
+    from moth.units import duration_warnings  # after the flight: bad input stays one error line
+
+    for msg in duration_warnings(args.duration, args.horizon, args.execute):
+        print(f"moth fly: warning: {msg}", file=sys.stderr)
     summary = flight.summary()
     if args.json:
         print(json.dumps(summary, sort_keys=True))
