@@ -108,6 +108,13 @@ def set_threads(n: int | None) -> None:
     nb.set_num_threads(nb.config.NUMBA_NUM_THREADS if n is None else int(n))
 
 
+def _block_size(n: int) -> int:
+    """Lanes per block: LANES, or fewer so that a small batch still gives every thread a block."""
+    threads = nb.get_num_threads()
+    per_thread = -(-n // threads)
+    return int(min(rosenbrock.LANES, max(8, -(-per_thread // 8) * 8)))
+
+
 def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
             fractions=(), method: str = "ros34pw2", full: bool = False, jac_every: int = 1,
             tol: float | None = None):
@@ -208,18 +215,19 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
     ub = body_controls(u)
     c = constants(params)
     gam, a, C, m, e = rosenbrock.ROS34PW2
+    block = _block_size(n)
     if tol is not None:
         t_rec = np.array([f * duration for f in marks])
         rosenbrock.adaptive_batch(y0, ub, c, t_rec, float(tol), duration / 50.0, MAX_STEPS, out, ok,
-                                  err, nst, gam, a, C, m, e)
+                                  err, nst, gam, a, C, m, e, block)
     else:
         steps = int(steps)
         record = np.array([round(f * steps) for f in marks], dtype=np.int64)
         if method == "ros34pw2":
             rosenbrock.fixed_batch(y0, ub, c, duration / steps, steps, record, out, ok, err,
-                                   int(jac_every), full, gam, a, C, m, e)
+                                   int(jac_every), full, gam, a, C, m, e, block)
         else:
-            rosenbrock.rk4_batch(y0, ub, c, duration / steps, steps, record, out, ok)
+            rosenbrock.rk4_batch(y0, ub, c, duration / steps, steps, record, out, ok, block)
             err[:] = np.where(ok[:, None], np.nan, np.inf)
         nst[:] = steps
     bad = ~ok

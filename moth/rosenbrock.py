@@ -510,20 +510,22 @@ def _copy(src, dst, rows, n):
 
 @compiled(parallel=True)
 def fixed_batch(
-    y0, ub_in, c, h, nsteps, record, out, ok, err, jac_every, with_err, gam, a, C, m, e
+    y0, ub_in, c, h, nsteps, record, out, ok, err, jac_every, with_err, gam, a, C, m, e, block
 ):
     """Fixed-step ROS34PW2 for N samples (rows of y0 (N, 8) and ub_in (N, 4)).
 
     States at the step indices ``record`` (sorted) go to out (N, len(record), 8);
     ok[i] is False where sample i became non-finite; with ``with_err`` the
-    accumulated error estimate E goes to err (N, 8).
+    accumulated error estimate E goes to err (N, 8). Samples go to blocks of
+    ``block`` ≤ LANES lanes (fewer for small batches, so that every thread has
+    work; a sample's result does not depend on its block).
     """
     N = y0.shape[0]
-    nblocks = (N + _L - 1) // _L
+    nblocks = (N + block - 1) // block
     nrec = record.shape[0]
     for b in prange(nblocks):
-        lo = b * _L
-        n = min(_L, N - lo)
+        lo = b * block
+        n = min(block, N - lo)
         w = _work()
         y = np.zeros(8 * _L)
         ub = np.zeros(4 * _L)
@@ -557,7 +559,9 @@ def fixed_batch(
 
 
 @compiled(parallel=True)
-def adaptive_batch(y0, ub_in, c, t_rec, tol, h0, max_steps, out, ok, err, nsteps, gam, a, C, m, e):
+def adaptive_batch(
+    y0, ub_in, c, t_rec, tol, h0, max_steps, out, ok, err, nsteps, gam, a, C, m, e, block
+):
     """Error-controlled ROS34PW2 for N samples, each with its own step size.
 
     A step is accepted when max_k |d_k| / (tol · SCALE_k) ≤ 1 (d the filtered
@@ -570,13 +574,13 @@ def adaptive_batch(y0, ub_in, c, t_rec, tol, h0, max_steps, out, ok, err, nsteps
     the accumulated estimate.
     """
     N = y0.shape[0]
-    nblocks = (N + _L - 1) // _L
+    nblocks = (N + block - 1) // block
     nrec = t_rec.shape[0]
     T = t_rec[nrec - 1]
     hmin = 1e-12 * T
     for b in prange(nblocks):
-        lo = b * _L
-        n = min(_L, N - lo)
+        lo = b * block
+        n = min(block, N - lo)
         w = _work()
         y = np.zeros(8 * _L)
         ub = np.zeros(4 * _L)
@@ -672,14 +676,14 @@ def _deriv(ytmp, trig, ub, c, acc, kk, n):
 
 
 @compiled(parallel=True)
-def rk4_batch(y0, ub_in, c, h, nsteps, record, out, ok):
+def rk4_batch(y0, ub_in, c, h, nsteps, record, out, ok, block):
     """Classical RK4 with lanes (stable only for h below about 2.8/|λ_fast|; for the benchmark)."""
     N = y0.shape[0]
-    nblocks = (N + _L - 1) // _L
+    nblocks = (N + block - 1) // block
     nrec = record.shape[0]
     for b in prange(nblocks):
-        lo = b * _L
-        n = min(_L, N - lo)
+        lo = b * block
+        n = min(block, N - lo)
         y = np.zeros(8 * _L)
         ub = np.zeros(4 * _L)
         trig = np.zeros(4 * _L)

@@ -130,7 +130,7 @@ def loss_bounds(end, err, goal, w, safety):
 
 def select(y, u, goal, params: Params, horizon: float, execute: float, w, *,
            screen_steps: int | None = SCREEN_STEPS, mid_steps: int | None = MID_STEPS,
-           tol: float = ACCURATE_TOL, safety: tuple = SAFETY) -> Selection | None:
+           tol: float = ACCURATE_TOL, safety: tuple = SAFETY, tiers=None) -> Selection | None:
     """The sample of ``u`` whose accurate end state has the lowest loss (certified).
 
     Parameters
@@ -153,44 +153,50 @@ def select(y, u, goal, params: Params, horizon: float, execute: float, w, *,
         every sample is integrated accurately: the brute-force reference).
     tol : float
         Tolerance of the accurate setting.
-    safety : float
-        Safety factor on the error estimate.
+    safety : (float, float)
+        Safety factors of tiers 0 and 1.
+    tiers : sequence of (steps, safety), optional
+        The cheap tiers in order, instead of ``screen_steps``, ``mid_steps`` and
+        ``safety``.
 
     Returns
     -------
     Selection, or None if every sample diverged at the accurate setting.
+    ``Selection.tiers`` counts the samples of each cheap tier, then the accurate one.
     """
+    if tiers is None:
+        tiers = [(s, f) for s, f in zip((screen_steps, mid_steps), safety) if s is not None]
+    tiers = [(int(s), float(f)) for s, f in tiers]
+    last = len(tiers)  # the accurate tier
     n = u.shape[0]
     lo = np.zeros(n)
     hi = np.full(n, np.inf)
-    tier = np.zeros(n, dtype=np.int64)  # the next tier each sample would go to
-    counts = [0, 0, 0]
-    cheap = [(k, s) for k, s in ((0, screen_steps), (1, mid_steps)) if s is not None]
-    if cheap:
-        tier[:] = cheap[0][0]
-    else:
-        tier[:] = 2
+    tier = np.zeros(n, dtype=np.int64)  # the next tier each sample goes to; last + 1: done
+    counts = [0] * (last + 1)
     acc_end = np.full((n, 8), np.nan)
     acc_at = np.full((n, 8), np.nan)
+    spin = np.zeros(n)  # the fastest turn rate seen at a cheap tier: a proxy for the cost
     diverged = 0
     best = np.inf
     while True:
         threshold = min(float(hi.min()), best)
-        cand = np.flatnonzero((lo <= threshold) & (tier <= 2))
+        cand = np.flatnonzero((lo <= threshold) & (tier <= last))
         if cand.size == 0:
             break
         k = int(tier[cand].min())
         batch = cand[tier[cand] == k]
-        if k < 2:
-            steps = screen_steps if k == 0 else mid_steps
+        if k < last:
+            steps, factor = tiers[k]
             r = rollout(y, u[batch], horizon, params, steps=steps,
                         jac_every=min(_JAC_EVERY, steps), full=True)
-            lo[batch], hi[batch] = loss_bounds(r.end, r.err, goal, w, safety[k])
+            lo[batch], hi[batch] = loss_bounds(r.end, r.err, goal, w, factor)
+            spin[batch] = np.nan_to_num(np.max(np.abs(r.end[:, 6:]), axis=1), nan=np.inf)
             if k == 0:
                 diverged = int(np.sum(~r.ok))
-            later = [t for t, s in cheap if t > k]
-            tier[batch] = later[0] if later else 2
         else:
+            # Similar turn rates side by side: the error-controlled lanes of a block then
+            # take similar numbers of steps (the order does not change any result).
+            batch = batch[np.argsort(spin[batch], kind="stable")]
             r = rollout(y, u[batch], horizon, params, tol=tol, fractions=(execute,), full=True)
             la = weighted_loss(r.end, goal, w)
             la[~r.ok] = np.inf
@@ -198,13 +204,12 @@ def select(y, u, goal, params: Params, horizon: float, execute: float, w, *,
             hi[batch] = la
             acc_end[batch] = r.end
             acc_at[batch] = r.at[execute]
-            tier[batch] = 3
             best = min(best, float(la.min()))
+        tier[batch] = k + 1
         counts[k] += batch.size
-    done = np.flatnonzero(tier == 3)
+    done = np.flatnonzero(tier == last + 1)
     if done.size == 0 or not np.isfinite(best):
         return None
-    la = lo[done]
-    j = int(done[np.argmin(la)])
+    j = int(done[np.argmin(lo[done])])
     return Selection(index=j, end=acc_end[j], at=acc_at[j], loss=float(lo[j]),
                      tiers=tuple(counts), diverged=diverged)
