@@ -173,7 +173,7 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
     goals = goal_mod.goal_state(times[:-1] + horizon)
     losses = np.full(n, np.nan)
     diverged = np.zeros(n, dtype=np.int64)
-    tiers = np.zeros((n, 3), dtype=np.int64)
+    refined = np.zeros(n, dtype=np.int64)
     settings = {"duration": duration, "samples": samples, "horizon": horizon, "execute": execute,
                 "screen_steps": screen_steps if screen_steps is not None else -1,
                 "mid_steps": mid_steps if mid_steps is not None else -1,
@@ -185,7 +185,7 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
         w = metrics.work(controls[:k], start, end, params.L3)
         return Flight(times=times[:k + 1], states=states[:k + 1], controls=controls[:k],
                       predicted=end, goal=goals[:k], loss=losses[:k], diverged=diverged[:k],
-                      refined=tiers[:k, 2],
+                      refined=refined[:k],
                       tracking_error=metrics.tracking_error(end, goals[:k], params.body_length),
                       work=w, cost_of_transport=metrics.cost_of_transport(w, start, end, params.m1,
                                                                          params.g),
@@ -206,7 +206,7 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
                 raise FlightError(f"re-plan {k} (t = {times[k]:.4f} s): all {samples} samples "
                                   "diverged", result(k, False))
             diverged[k] = sel.diverged
-            tiers[k] = sel.tiers
+            refined[k] = sel.refined
             controls[k] = u[sel.index]
             predicted[k] = sel.end
             losses[k] = sel.loss

@@ -55,7 +55,7 @@ def test_brute_force_mode_integrates_every_sample():
     u = draw_controls(np.random.default_rng(1), 50, ControlBox(), True)
     g = goal_state(np.array([0.02]))[0]
     sel = select(y, u, g, p, 0.02, 0.25, W, screen_steps=None, mid_steps=None)
-    assert sel.tiers == (0, 0, 50)
+    assert sel.tiers == (50,)  # no cheap tier: every sample at the accurate setting
     assert sel.index == int(np.argmin(loss(rollout(y, u, 0.02, p), g)))
 
 
