@@ -45,7 +45,7 @@ from moth.boxes import PRESETS, ControlBox, control_box
 from moth.flight import Flight
 from moth.integrate import ACCURATE_TOL
 from moth.model import Params
-from moth.selection import MID_STEPS, SAFETY, SCREEN_STEPS, select, weighted_loss
+from moth.selection import MID_STEPS, SCREEN_STEPS, select, weighted_loss
 
 __all__ = ["PRESETS", "WEIGHTS", "ControlBox", "Flight", "FlightError", "control_box", "draw_controls",
            "fly", "loss"]
@@ -86,23 +86,17 @@ class FlightError(RuntimeError):
         self.flight = flight
 
 
-def _check_selection(mid_steps, tol, safety):
+def _check_selection(mid_steps, tol):
     """The selection's settings (the other arguments are checked by moth.validate)."""
     if mid_steps is not None:
         validate.integer("mid_steps", mid_steps, low=1)
     validate.number("tol", tol, low=0, high=1, low_open=True, high_open=True)
-    try:
-        ok = len(safety) == 2 and all(math.isfinite(v) and v >= 1 for v in safety)
-    except TypeError:
-        ok = False
-    if not ok:
-        raise ValueError(f"safety: expected two numbers ≥ 1 (tiers 0 and 1), got {safety!r}")
 
 
 def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: float = 0.02,
         execute: float = 0.25, seed: int = 0, weights: dict | None = None,
         box: ControlBox | str | None = None, screen_steps: int | None = SCREEN_STEPS,
-        mid_steps: int | None = MID_STEPS, tol: float = ACCURATE_TOL, safety: tuple = SAFETY,
+        mid_steps: int | None = MID_STEPS, tol: float = ACCURATE_TOL,
         y0=None, progress: bool = False) -> Flight:
     """Fly the moth after the flower for ``duration`` seconds.
 
@@ -125,13 +119,12 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
         Control ranges: a preset name (``"paper-text"``, the default, or ``"authors-code"``)
         or a box (:func:`control_box`; docs/decisions.md §D7).
     screen_steps, mid_steps : int or None
-        Fixed steps per horizon of the selection's cheap tiers (see
-        :mod:`moth.selection`); None skips a tier; both None integrate every
-        sample at the accurate setting (the brute-force reference).
+        Fixed steps per horizon of the selection's first and last cheap tiers
+        (:func:`moth.selection.ladder`: 10, 20, 40, 80 by default);
+        ``screen_steps=None`` integrates every sample at the accurate setting
+        (the brute-force reference). They change the cost, never the winner.
     tol : float
         Tolerance of the accurate setting (default :data:`moth.integrate.ACCURATE_TOL`).
-    safety : (float, float)
-        Safety factors on the cheap tiers' error estimates (default :data:`moth.selection.SAFETY`).
     y0 : array (8,), optional
         Initial state; default at rest at the origin, θ₀ = params.theta0, φ₀ = params.phi0.
     progress : bool
@@ -152,7 +145,7 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
     validate.flight_arguments(params, duration, samples, horizon, execute, seed, weights,
                               screen_steps, y0, known_weights=WEIGHTS)
     box = control_box(box)
-    _check_selection(mid_steps, tol, safety)
+    _check_selection(mid_steps, tol)
     samples = int(samples)
     screen_steps = None if screen_steps is None else int(screen_steps)
     mid_steps = None if mid_steps is None else int(mid_steps)
@@ -177,7 +170,7 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
     settings = {"duration": duration, "samples": samples, "horizon": horizon, "execute": execute,
                 "screen_steps": screen_steps if screen_steps is not None else -1,
                 "mid_steps": mid_steps if mid_steps is not None else -1,
-                "tol": float(tol), "safety": [float(v) for v in safety], "weights": dict(weights or WEIGHTS),
+                "tol": float(tol), "weights": dict(weights or WEIGHTS),
                 "box": box.as_dict()}
 
     def result(k, complete):
@@ -201,7 +194,7 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
             rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(k,)))
             u = draw_controls(rng, samples, box, params.wing_torque)
             sel = select(y, u, goals[k], params, horizon, execute, w, screen_steps=screen_steps,
-                         mid_steps=mid_steps, tol=tol, safety=safety)
+                         mid_steps=mid_steps, tol=tol)
             if sel is None:
                 raise FlightError(f"re-plan {k} (t = {times[k]:.4f} s): all {samples} samples "
                                   "diverged", result(k, False))

@@ -10,14 +10,16 @@ The argument
 ------------
 Each sample is integrated at increasing accuracy, by tiers:
 
-0. all samples at the screening setting (``screen_steps`` fixed steps per
-   horizon, one Jacobian per 10 steps);
-1. the survivors at ``mid_steps`` fixed steps (Jacobian every 10 steps);
-2. the survivors at the accurate setting.
+- all samples at the screening setting (``screen_steps`` = 10 fixed steps
+  per horizon, one Jacobian per 10 steps);
+- the survivors at twice as many steps, and so on up to ``mid_steps`` = 80
+  (:func:`ladder`: 10, 20, 40, 80);
+- the last survivors at the accurate setting.
 
-Tiers 0 and 1 return the accumulated embedded error estimate E of every
-sample (:mod:`moth.rosenbrock`). With δ = ``safety`` · E taken as a bound on
-the end state's error, the loss L = Σ w_k (s_k − g_k)² of the accurate end
+The cheap tiers return the accumulated embedded error estimate E of every
+sample (:mod:`moth.rosenbrock`). With δ = s · E taken as a bound on
+the end state's error (s the tier's safety factor, :func:`safety_for`), the
+loss L = Σ w_k (s_k − g_k)² of the accurate end
 state lies in [Σ w_k max(0, |s_k − g_k| − δ_k)², Σ w_k (|s_k − g_k| + δ_k)²].
 A sample at the accurate tier has the interval [L, L]. A sample is promoted to
 the next tier while its lower bound is ≤ the smallest upper bound of all
@@ -32,10 +34,10 @@ lost.
 
 The bounds hold when δ bounds the true error. The embedded estimate is an
 *estimate*: in single state components it falls below the true error by up
-to 26× at 10 steps per 20 ms and 7× at 40 steps (worst of 2500 samples,
-reduced abdomen, authors-code torques), so :data:`SAFETY` is (50, 20), a
-margin of about 2× and 3×. ``tests/test_selection.py`` checks the bound itself
-(every sample's accurate loss lies in its interval) and the outcome:
+to 26× at 10 steps per 20 ms, 9× at 20, 7× at 40 and 5× at 80 (worst of 2500
+samples, both boxes and abdomen sizes), so the safety factors are 50, 20, 20
+and 10, a margin of about 2×. ``tests/test_selection.py`` checks the bound
+itself (every sample's accurate loss lies in its interval) and the outcome:
 at states from real flights of all eight groups under both control boxes,
 integrating all 2500 samples accurately picks the same winner
 (docs/decisions.md §D13).
@@ -50,15 +52,42 @@ import numpy as np
 from moth.integrate import ACCURATE_TOL, rollout
 from moth.model import Params
 
-__all__ = ["MID_STEPS", "SAFETY", "SCREEN_STEPS", "Selection", "loss_bounds", "select", "weighted_loss"]
+__all__ = ["MID_STEPS", "SCREEN_STEPS", "Selection", "ladder", "loss_bounds", "safety_for", "select",
+           "weighted_loss"]
 
-#: Safety factors on the embedded error estimate of tiers 0 and 1 (see the module docstring).
-SAFETY = (50.0, 20.0)
-#: Fixed steps per 20 ms of tier 0 (all samples).
+#: Fixed steps per 20 ms of the first tier (all samples).
 SCREEN_STEPS = 10
-#: Fixed steps per 20 ms of tier 1.
-MID_STEPS = 40
+#: Fixed steps per 20 ms of the last cheap tier; the tiers between double the steps.
+MID_STEPS = 80
 _JAC_EVERY = 10
+
+
+def safety_for(steps: int, horizon: float = 0.02) -> float:
+    """Safety factor on the error estimate at ``steps`` fixed steps per ``horizon``.
+
+    50 below 20 steps per 20 ms, 20 below 80, 10 from 80 on. The embedded
+    estimate falls below the true error of single state components by at most
+    26× at 10 steps, 9× at 20, 7× at 40 and 5× at 80 per 20 ms (worst of 2500
+    samples of both boxes and abdomen sizes), so each factor keeps a margin of
+    about 2×.
+    """
+    per_20ms = steps * 0.02 / horizon
+    return 50.0 if per_20ms < 20 else (20.0 if per_20ms < 80 else 10.0)
+
+
+def ladder(screen_steps: int | None = SCREEN_STEPS, mid_steps: int | None = MID_STEPS,
+           horizon: float = 0.02) -> list:
+    """The cheap tiers [(steps, safety), ...]: screen_steps, doubled up to mid_steps.
+
+    ``screen_steps=None`` gives no cheap tier (every sample accurate); ``mid_steps=None``
+    (or ≤ screen_steps) gives the first tier alone.
+    """
+    if screen_steps is None:
+        return []
+    steps = [int(screen_steps)]
+    while mid_steps is not None and steps[-1] < mid_steps:
+        steps.append(min(2 * steps[-1], int(mid_steps)))
+    return [(s, safety_for(s, horizon)) for s in steps]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -130,7 +159,7 @@ def loss_bounds(end, err, goal, w, safety):
 
 def select(y, u, goal, params: Params, horizon: float, execute: float, w, *,
            screen_steps: int | None = SCREEN_STEPS, mid_steps: int | None = MID_STEPS,
-           tol: float = ACCURATE_TOL, safety: tuple = SAFETY, tiers=None) -> Selection | None:
+           tol: float = ACCURATE_TOL, tiers=None) -> Selection | None:
     """The sample of ``u`` whose accurate end state has the lowest loss (certified).
 
     Parameters
@@ -149,15 +178,13 @@ def select(y, u, goal, params: Params, horizon: float, execute: float, w, *,
     w : array (8,)
         Loss weight of each state component.
     screen_steps, mid_steps : int or None
-        Steps of tiers 0 and 1 per horizon; None skips the tier (with both None,
-        every sample is integrated accurately: the brute-force reference).
+        The cheap tiers (:func:`ladder`): ``screen_steps`` fixed steps per
+        horizon, doubled up to ``mid_steps``. ``screen_steps=None``: every
+        sample is integrated accurately (the brute-force reference).
     tol : float
         Tolerance of the accurate setting.
-    safety : (float, float)
-        Safety factors of tiers 0 and 1.
     tiers : sequence of (steps, safety), optional
-        The cheap tiers in order, instead of ``screen_steps``, ``mid_steps`` and
-        ``safety``.
+        The cheap tiers in order, instead of the ladder.
 
     Returns
     -------
@@ -165,7 +192,7 @@ def select(y, u, goal, params: Params, horizon: float, execute: float, w, *,
     ``Selection.tiers`` counts the samples of each cheap tier, then the accurate one.
     """
     if tiers is None:
-        tiers = [(s, f) for s, f in zip((screen_steps, mid_steps), safety) if s is not None]
+        tiers = ladder(screen_steps, mid_steps, horizon)
     tiers = [(int(s), float(f)) for s, f in tiers]
     last = len(tiers)  # the accurate tier
     n = u.shape[0]

@@ -4,8 +4,8 @@ Rows:
 - the authors' method on the same dynamics: one scipy odeint (LSODA) call per
   sample with a numba-compiled right-hand side, run in a process pool over all
   cores as their multiprocessing did (measured on a subset);
-- the engine's tiers: rollouts per second for 2500 samples at 10 and 40 fixed
-  steps per 20 ms and at the accurate setting;
+- the engine's tiers: rollouts per second for 2500 samples at the selection's
+  cheap tiers (10, 20, 40, 80 fixed steps per 20 ms) and at the accurate setting;
 - one paper-scale flight (10 s, 2500 samples) of fa-regular under the
   paper-text box (target ≤ 10 s and ≥ 120× the authors' method), and of the
   costliest group under the authors-code box (target ≤ 20 s; the costliest is
@@ -82,7 +82,7 @@ def main(argv=None) -> int:
     from moth.goal import goal_state
     from moth.model import GROUPS, params
     from moth.reference import reference_rollout, scaled_error
-    from moth.selection import MID_STEPS, SAFETY, SCREEN_STEPS, loss_bounds, select
+    from moth.selection import ladder, loss_bounds, select
 
     boxes = {"paper-text": ControlBox(), "authors-code": ControlBox(tau_abdo=(-1e6, 1e6))}
     cores = os.cpu_count() or 1
@@ -115,10 +115,9 @@ def main(argv=None) -> int:
             best = min(best, time.perf_counter() - t)
         return 2500 / best
 
-    for label, kw in ((f"engine, tier 0 ({SCREEN_STEPS} steps, Jacobian every 10)",
-                       {"steps": SCREEN_STEPS, "jac_every": 10}),
-                      (f"engine, tier 1 ({MID_STEPS} steps, Jacobian every 10)",
-                       {"steps": MID_STEPS, "jac_every": 10}),
+    cheap = [(f"engine, cheap tier ({s} steps, Jacobian every 10, safety {f:g})",
+              {"steps": s, "jac_every": 10}) for s, f in ladder()]
+    for label, kw in (*cheap,
                       ("engine, accurate setting (error-controlled, tol 1e-7)", {}),
                       ("engine, fixed 1000 steps (the former accurate setting)", {"steps": 1000})):
         r = per_second(**kw)
@@ -188,7 +187,7 @@ def main(argv=None) -> int:
                 sel = select(f.states[k], uk, gk, pg, 0.02, 0.25, w)
                 same += sel.index == int(np.argmin(la))
                 total += 1
-                for steps, sf in ((SCREEN_STEPS, SAFETY[0]), (MID_STEPS, SAFETY[1])):
+                for steps, sf in ladder():
                     rr = integrate.rollout(f.states[k], uk, 0.02, pg, steps=steps, jac_every=10,
                                            full=True)
                     lo, hi = loss_bounds(rr.end, rr.err, gk, w, sf)
@@ -198,7 +197,8 @@ def main(argv=None) -> int:
                     checked += int(fin.sum())
     rows.append(("certified winner = winner of all 2500 accurate", "", "",
                  f"{same}/{total} re-plans (fs-reduced, us-regular, ua-reduced × both boxes)"))
-    rows.append(("accurate loss inside its tier-0/1 interval", "", "", f"{inside}/{checked} samples"))
+    rows.append(("accurate loss inside its interval at every cheap tier", "", "",
+                 f"{inside}/{checked} samples × tiers"))
 
     width = max(len(r[0]) for r in rows)
     print(f"{'what':<{width}}  {'rollouts/s':>12}  {'vs authors':>10}  notes")

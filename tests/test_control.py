@@ -111,8 +111,6 @@ def test_all_samples_diverging_raises_with_the_flight_so_far():
     ({"screen_steps": 0}, "screen_steps"),
     ({"mid_steps": 2.5}, "mid_steps"),
     ({"tol": 0.0}, "tol"),
-    ({"safety": (0.5, 20)}, "safety"),
-    ({"safety": 20}, "safety"),
 ])
 def test_bad_options_name_the_option(kw, match):
     args = dict(SMALL)

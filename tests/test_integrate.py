@@ -10,7 +10,7 @@ from moth.control import ControlBox, draw_controls
 from moth.integrate import ACCURATE_TOL, rollout, set_threads
 from moth.model import params
 from moth.reference import reference_rollout, scaled_error
-from moth.selection import SAFETY
+from moth.selection import ladder
 
 Y0 = np.array([0.0, 0.0, math.pi / 2, 3 * math.pi / 2, 0.0, 0.0, 0.0, 0.0])
 
@@ -47,13 +47,13 @@ def test_accuracy_against_radau(abdomen, box):
 @pytest.mark.parametrize("abdomen", ["regular", "reduced"])
 @pytest.mark.parametrize("box", [PAPER_TEXT, AUTHORS_CODE], ids=["paper-text", "authors-code"])
 def test_error_estimate_with_safety_bounds_the_cheap_tiers(abdomen, box):
-    """SAFETY × the accumulated error estimate bounds the true error of the selection's cheap tiers
-    (10 and 40 steps per 20 ms), the premise of the certified selection (moth.selection)."""
+    """The safety factor × the accumulated error estimate bounds the true error at every cheap tier
+    of the selection (10, 20, 40, 80 steps per 20 ms), its premise (moth.selection)."""
     p = params("fa", abdomen)
     u = _hard_controls(box, 300, 7)
     exact = rollout(Y0, u, 0.02, p)
     loss_parts = [0, 1, 2, 4, 5, 6]  # the components the loss weighs
-    for steps, safety in ((10, SAFETY[0]), (40, SAFETY[1])):
+    for steps, safety in ladder():
         r = rollout(Y0, u, 0.02, p, steps=steps, jac_every=10, full=True)
         err = np.abs(r.end - exact)[:, loss_parts]
         bound = safety * r.err[:, loss_parts]

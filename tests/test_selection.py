@@ -12,7 +12,7 @@ from moth.control import ControlBox, _weight_vector, draw_controls, fly, loss
 from moth.goal import goal_state
 from moth.integrate import rollout
 from moth.model import params
-from moth.selection import SAFETY, loss_bounds, select
+from moth.selection import ladder, loss_bounds, select
 
 BOXES = {"paper-text": ControlBox(), "authors-code": ControlBox(tau_abdo=(-1e6, 1e6))}
 GROUPS = [(t, a) for t in ("fa", "fs", "ua", "us") for a in ("regular", "reduced")]
@@ -42,7 +42,7 @@ def test_same_winner_as_integrating_every_sample_accurately(group, abdomen, box)
         np.testing.assert_array_equal(sel.at, exact.at[0.25][sel.index])
         assert sel.tiers[0] == 2500 and sel.refined < 2500
         # The bounds of the cheap tiers contain the accurate loss of every sample.
-        for steps, safety in ((10, SAFETY[0]), (40, SAFETY[1])):
+        for steps, safety in ladder():
             r = rollout(y, u, 0.02, p, steps=steps, jac_every=10, full=True)
             lo, hi = loss_bounds(r.end, r.err, g, W, safety)
             fin = np.isfinite(la)

@@ -365,7 +365,7 @@ def test_resume_without_manifest_checks_every_file(serial, tmp_path, change, mat
 def test_check_settings():
     from moth.control import control_box
 
-    rec = {"duration": 0.02, "samples": 20, "mid_steps": 40, "tol": 1e-7, "safety": [50.0, 20.0],
+    rec = {"duration": 0.02, "samples": 20, "mid_steps": 40, "tol": 1e-7,
            "box": control_box().as_dict()}
     assert sweep.check_settings(rec, {"duration": 0.02, "samples": 20, "mid_steps": 40,
                                       "tol": 1e-7, "box": control_box(), "steps": None}) == []

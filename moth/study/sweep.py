@@ -256,8 +256,6 @@ def check_settings(recorded: dict, fly_kwargs: dict) -> list:
             if not same:
                 diffs.append(_difference("box", got, want.as_dict()))
             continue
-        if key == "safety" and got is not None:
-            got = [float(v) for v in got]
         if got != want:
             diffs.append(f"{key}: {got!r} there, {want!r} now")
     return diffs
