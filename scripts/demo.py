@@ -185,8 +185,8 @@ def main(argv=None) -> int:
                     ("study/report.md: the study pipeline (sweep → report with Fig. 3, the "
                      "statistics and the paper's claims) on 3 flights of 1 s per group. Like the "
                      "flights above it is too short and too small to test the paper's claims: "
-                     "most verdicts are 'inconclusive' by design. The paper-scale study is "
-                     "in docs/results/."), ""]
+                     "read its verdicts as a demonstration of the report, not as evidence for "
+                     "or against the paper. The 10 s study is in docs/results/."), ""]
     summary.append(f"Total wall time: {time.perf_counter() - t0:.0f} s")
     (out / "summary.md").write_text("\n".join(summary) + "\n")
     print(f"wrote {out / 'summary.md'}")
