@@ -43,6 +43,7 @@ __all__ = [
     "ACCURATE_TOL",
     "MAX_STEPS",
     "Rollout",
+    "block_size",
     "body_controls",
     "constants",
     "rollout",
@@ -108,11 +109,13 @@ def set_threads(n: int | None) -> None:
     nb.set_num_threads(nb.config.NUMBA_NUM_THREADS if n is None else int(n))
 
 
-def _block_size(n: int) -> int:
-    """Lanes per block: LANES, or fewer so that a small batch still gives every thread a block."""
+def block_size(n: int) -> int:
+    """Lanes per block for a batch of n samples: blocks of at most LANES lanes, at least
+    one per thread when there are 8 samples per thread, as equal as possible. Samples
+    ``b·B … (b+1)·B − 1`` form block b."""
     threads = nb.get_num_threads()
-    per_thread = -(-n // threads)
-    return int(min(rosenbrock.LANES, max(8, -(-per_thread // 8) * 8)))
+    nblocks = max(-(-n // rosenbrock.LANES), min(threads, -(-n // 8)), 1)
+    return int(max(1, -(-n // nblocks)))
 
 
 def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
@@ -215,7 +218,7 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
     ub = body_controls(u)
     c = constants(params)
     gam, a, C, m, e = rosenbrock.ROS34PW2
-    block = _block_size(n)
+    block = block_size(n)
     if tol is not None:
         t_rec = np.array([f * duration for f in marks])
         rosenbrock.adaptive_batch(y0, ub, c, t_rec, float(tol), duration / 50.0, MAX_STEPS, out, ok,

@@ -606,15 +606,20 @@ def adaptive_batch(
         for lane in range(n):
             remaining += 1 - done[lane]
         while remaining > 0:
-            for lane in range(n):
+            # Lanes past the last unfinished one are not computed (put the costliest
+            # samples first and the block shrinks as they finish; results are unchanged).
+            active = n
+            while active > 0 and done[active - 1] == 1:
+                active -= 1
+            for lane in range(active):
                 target = t_rec[min(ri[lane], nrec - 1)]
                 hl = min(hnext[lane], target - t[lane])
                 hstep[lane] = hl if done[lane] == 0 else hnext[lane]
                 hg[lane] = hstep[lane] * gam
-            _ros_step(y, ub, c, hg, gam, a, C, m, e, True, w, n)
+            _ros_step(y, ub, c, hg, gam, a, C, m, e, True, w, active)
             y1, d = w[12], w[13]
             remaining = 0
-            for lane in range(n):
+            for lane in range(active):
                 if done[lane] == 1:
                     continue
                 en = 0.0

@@ -49,7 +49,7 @@ import dataclasses
 
 import numpy as np
 
-from moth.integrate import ACCURATE_TOL, rollout
+from moth.integrate import ACCURATE_TOL, block_size, rollout
 from moth.model import Params
 
 __all__ = ["MID_STEPS", "SCREEN_STEPS", "Selection", "ladder", "loss_bounds", "safety_for", "select",
@@ -157,6 +157,15 @@ def loss_bounds(end, err, goal, w, safety):
     return lo, hi
 
 
+def _cost_order(batch, cost):
+    """Order a batch for the error-controlled tier: each block gets a share of the costly
+    samples (blocks balanced over the threads), costliest first within the block (the
+    block's work shrinks as its last samples finish). No result depends on the order."""
+    order = batch[np.argsort(-cost, kind="stable")]
+    nblocks = -(-order.size // block_size(order.size))
+    return np.concatenate([order[b::nblocks] for b in range(nblocks)])
+
+
 def select(y, u, goal, params: Params, horizon: float, execute: float, w, *,
            screen_steps: int | None = SCREEN_STEPS, mid_steps: int | None = MID_STEPS,
            tol: float = ACCURATE_TOL, tiers=None) -> Selection | None:
@@ -221,9 +230,7 @@ def select(y, u, goal, params: Params, horizon: float, execute: float, w, *,
             if k == 0:
                 diverged = int(np.sum(~r.ok))
         else:
-            # Similar turn rates side by side: the error-controlled lanes of a block then
-            # take similar numbers of steps (the order does not change any result).
-            batch = batch[np.argsort(spin[batch], kind="stable")]
+            batch = _cost_order(batch, spin[batch])
             r = rollout(y, u[batch], horizon, params, tol=tol, fractions=(execute,), full=True)
             la = weighted_loss(r.end, goal, w)
             la[~r.ok] = np.inf
