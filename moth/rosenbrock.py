@@ -268,6 +268,20 @@ def _block_solve(LU, hJq, dinv, lane, q0, q1, q2, q3, v0, v1, v2, v3):
     return x0, x1, x2, x3
 
 
+@compiled(inline=True)
+def _solve_into(out, LU, hJq, dinv, lane, h, q0, q1, q2, q3, v0, v1, v2, v3):
+    """out[:, lane] = U with (I − hγ J) U = (q, v): U = (q + hγ x, x) (_block_solve)."""
+    x0, x1, x2, x3 = _block_solve(LU, hJq, dinv, lane, q0, q1, q2, q3, v0, v1, v2, v3)
+    out[0 * _L + lane] = q0 + h * x0
+    out[1 * _L + lane] = q1 + h * x1
+    out[2 * _L + lane] = q2 + h * x2
+    out[3 * _L + lane] = q3 + h * x3
+    out[4 * _L + lane] = x0
+    out[5 * _L + lane] = x1
+    out[6 * _L + lane] = x2
+    out[7 * _L + lane] = x3
+
+
 @compiled
 def _stage_point(y, P1, P2, P3, a1, a2, a3, ytmp, n):
     """ytmp = y + a1 P1 + a2 P2 + a3 P3 (8 rows)."""
@@ -330,15 +344,7 @@ def _stage_solve(ytmp, acc, P1, P2, P3, c1, c2, c3, hg, hJq, LU, dinv, Us, n):
             + c2 * P2[7 * _L + lane]
             + c3 * P3[7 * _L + lane]
         )
-        x0, x1, x2, x3 = _block_solve(LU, hJq, dinv, lane, q0, q1, q2, q3, v0, v1, v2, v3)
-        Us[0 * _L + lane] = q0 + h * x0
-        Us[1 * _L + lane] = q1 + h * x1
-        Us[2 * _L + lane] = q2 + h * x2
-        Us[3 * _L + lane] = q3 + h * x3
-        Us[4 * _L + lane] = x0
-        Us[5 * _L + lane] = x1
-        Us[6 * _L + lane] = x2
-        Us[7 * _L + lane] = x3
+        _solve_into(Us, LU, hJq, dinv, lane, h, q0, q1, q2, q3, v0, v1, v2, v3)
 
 
 @compiled
@@ -404,15 +410,7 @@ def _combine(y, U0, U1, U2, U3, m, e, hg, hJq, LU, dinv, y1, d, n):
             + e2 * U2[7 * _L + lane]
             + e3 * U3[7 * _L + lane]
         )
-        x0, x1, x2, x3 = _block_solve(LU, hJq, dinv, lane, q0, q1, q2, q3, v0, v1, v2, v3)
-        d[0 * _L + lane] = q0 + h * x0
-        d[1 * _L + lane] = q1 + h * x1
-        d[2 * _L + lane] = q2 + h * x2
-        d[3 * _L + lane] = q3 + h * x3
-        d[4 * _L + lane] = x0
-        d[5 * _L + lane] = x1
-        d[6 * _L + lane] = x2
-        d[7 * _L + lane] = x3
+        _solve_into(d, LU, hJq, dinv, lane, h, q0, q1, q2, q3, v0, v1, v2, v3)
 
 
 @compiled
