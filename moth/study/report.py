@@ -313,11 +313,29 @@ def _scale(manifest: dict, df) -> dict:
         name, bounds = box.name, box.describe()
     else:  # a study from before the box was recorded: what its files say
         name = bounds = " + ".join(boxes) or "not recorded"
-    return {"runs": runs, "duration": opt.get("duration"), "samples": opt.get("samples"),
+    return {"cost": _cost(manifest, df), "runs": runs, "duration": opt.get("duration"),
+            "samples": opt.get("samples"),
             "screen_steps": opt.get("screen_steps"), "seed": opt.get("seed"),
             "horizon": opt.get("horizon"), "execute": opt.get("execute"),
             "mid_steps": opt.get("mid_steps"), "tol": opt.get("tol"), "box": name, "box_bounds": bounds,
             "flights_per_group": {g: int(got.get(g, 0)) for g in GROUPS}, "below": below}
+
+
+def _cost(manifest: dict, df) -> str:
+    """What the study cost: the sweeps' wall time (manifest history) and the flights' own."""
+    history = manifest.get("history", [])
+    sweep = sum(float(h.get("wall_time_s", 0.0)) for h in history)
+    flown = sum(int(h.get("flown", 0)) + len(h.get("rerun", [])) for h in history)
+    workers = manifest.get("options", {}).get("workers")
+    parts = [f"{len(df)} flights"]
+    if history:
+        parts.append(f"{sweep:.0f} s of sweep wall time for the {flown} flown "
+                     f"({len(history)} run(s) of `moth sweep`, {workers} workers of one thread)")
+    if len(df) and "wall_time_s" in df:
+        w = df["wall_time_s"].astype(float)
+        parts.append(f"per flight {w.median():.1f} s median, {w.max():.1f} s max "
+                     f"({w.sum() / 3600:.2f} h of flight time in all)")
+    return "; ".join(parts)
 
 
 def _table(header, rows) -> str:
@@ -424,7 +442,8 @@ def write_report(study_dir, alpha: float = 0.05, out=None,
                     sc["seed"], manifest.get("versions", {}).get("moth"),
                     str(manifest.get("generated_hash", ""))[:12]]]), "",
            (f"Control box: {sc['box_bounds']} (docs/decisions.md §D7). Tracking error of the "
-            f"tables and Fig. 3: `{tracking_error_definition}` (see Definitions)."), ""]
+            f"tables and Fig. 3: `{tracking_error_definition}` (see Definitions)."), "",
+           f"Cost: {sc['cost']}.", ""]
     if sc["below"]:
         md += [(f"> **Warning: below the paper's scale** ({'; '.join(sc['below'])}; paper: 40 runs "
                "× 10 s × 2500 samples). Verdicts reflect these settings only; with few or short "
@@ -530,7 +549,7 @@ def write_report(study_dir, alpha: float = 0.05, out=None,
 
 
 #: Settings compared between studies (:func:`write_comparison`), with their labels.
-_COMPARED = (("box", "control box"), ("box_bounds", "control box bounds"),
+_COMPARED = (("cost", "cost"), ("box", "control box"), ("box_bounds", "control box bounds"),
              ("runs", "runs per group"), ("duration", "duration [s]"), ("samples", "samples"),
              ("screen_steps", "screen steps"), ("horizon", "horizon [s]"),
              ("execute", "executed fraction"), ("mid_steps", "tier-1 steps"),
@@ -588,7 +607,7 @@ def write_comparison(study_dirs, out, alpha: float = 0.05,
         studies.append({"label": label, "dir": str(d), "df": df, "an": an, "settings": sc,
                         "claims": claim_rows(an, alpha, sc["duration"], tracking_error_definition)})
     differ = [name for key, name in _COMPARED
-              if len({json.dumps(s["settings"].get(key), sort_keys=True) for s in studies}) > 1]
+              if key != "cost" and len({json.dumps(s["settings"].get(key), sort_keys=True) for s in studies}) > 1]
     differ_text = ", ".join(differ) or "none"
 
     out = pathlib.Path(out)
