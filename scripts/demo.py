@@ -101,19 +101,26 @@ def flights(out: pathlib.Path, duration: float, samples: int) -> list[str]:
 
 
 def committed_results():
-    """The committed study in docs/results: (folder name, group → median of the per-flight
-    mean tracking error [body lengths], flights per group, flight time [s]), or None."""
+    """The committed studies in docs/results, superseded ones left out: a list of (folder
+    name, control box, group → median of the per-flight mean tracking error [body lengths],
+    flights per group, flight time [s])."""
     import pandas as pd
 
+    found = []
     for d in sorted(RESULTS.glob("*/flights.csv")):
+        report = d.parent / "report.md"
+        if report.exists() and "**Superseded.**" in report.read_text():
+            continue
         df = pd.read_csv(d)
         if "tracking_error_mean" in df and len(df):
             ok = df[df["complete"]]
             med = ok.groupby("group")["tracking_error_mean"].median()
             runs = int(ok.groupby("group").size().min())
             secs = float(ok["flight_time_s"].median())
-            return d.parent.name, {str(g): float(v) for g, v in med.items()}, runs, secs
-    return None
+            box = str(ok["box"].iloc[0]) if "box" in ok else "paper-text"
+            found.append((d.parent.name, box, {str(g): float(v) for g, v in med.items()}, runs,
+                          secs))
+    return found
 
 
 def caveat(duration: float) -> list[str]:
@@ -133,18 +140,17 @@ def caveat(duration: float) -> list[str]:
         "there are no statistics; and the abdomen-spin claim needs seconds of flight."),
     ]
     res = committed_results()
-    if res is not None:
-        name, med, runs, secs = res
+    for name, box, med, runs, secs in res:
         best = sorted(med, key=med.get)
         lines += [
-            (f"- *The paper-scale result* is committed in `docs/results/{name}/report.md` "
+            (f"- *A committed study* (control box `{box}`): `docs/results/{name}/report.md` "
             f"({secs:g} s flights at the paper's settings, {runs} per group, with Fig. 3, the "
             f"statistics and the paper's claims). There the "
             f"median tracking error is lowest for {best[0]} ({med[best[0]]:.3g} body lengths) "
             f"and {best[1]} ({med[best[1]]:.3g}), and highest for {best[-1]} "
             f"({med[best[-1]]:.3g} body lengths)."),
         ]
-    else:
+    if not res:
         lines.append("- *The paper-scale result*: `moth sweep --runs 40 --duration 10 --samples "
                      "2500 --out study/` then `moth report study/`.")
     return lines
