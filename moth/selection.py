@@ -121,13 +121,6 @@ class Selection:
         return self.tiers[-1]
 
 
-def _weight_vector(weights, index):
-    w = np.zeros(8)
-    for name, value in weights.items():
-        w[index[name]] = value
-    return w
-
-
 def weighted_loss(end, goal, w) -> np.ndarray:
     """Σ_k w_k (s_k − g_k)² over the components with w_k > 0 (eq. 3); inf where not finite.
 

@@ -18,6 +18,8 @@ import json
 import pathlib
 import sys
 
+from moth.commands import add_box_arguments, box_from_arguments
+
 NAME = "fly"
 HELP = "fly the moth after the flower (the paper's sampling receding-horizon controller)"
 
@@ -35,17 +37,9 @@ def add_arguments(p):
                    help="steps per horizon of the selection's screening tier (default "
                         "moth.selection.SCREEN_STEPS; 0: integrate every sample accurately; §D13)")
     p.add_argument("--mid-steps", type=int, default=None,
-                   help="steps per horizon of the selection's middle tier (default "
-                        "moth.selection.MID_STEPS; 0: no middle tier)")
-    p.add_argument("--box", default="paper-text", metavar="NAME",
-                   help="control box preset: paper-text (default) or authors-code "
-                        "(docs/decisions.md §D7)")
-    p.add_argument("--tau-abdo", default=None, metavar="LO,HI",
-                   help="override the abdominal torque range [dyn*cm], e.g. --tau-abdo=-2e5,2e5")
-    p.add_argument("--tau-wing", default=None, metavar="LO,HI",
-                   help="override the wing torque range [dyn*cm]")
-    p.add_argument("--force", default=None, metavar="LO,HI",
-                   help="override the wing force range [dyn]")
+                   help="steps per horizon of the selection's last cheap tier; the tiers between "
+                        "double the steps (default moth.selection.MID_STEPS; 0: one cheap tier)")
+    add_box_arguments(p)
     p.add_argument("--params", type=pathlib.Path, default=None, help="TOML file of parameter overrides")
     p.add_argument("--threads", type=int, default=None, help="numba threads (default all cores)")
     p.add_argument("--out", type=pathlib.Path, default=None,
@@ -58,7 +52,7 @@ def run(args) -> int:
     import numba
 
     from moth import integrate, validate
-    from moth.control import FlightError, control_box, fly
+    from moth.control import FlightError, fly
     from moth.flight import save_flight
     from moth.model import params
 
@@ -68,7 +62,7 @@ def run(args) -> int:
     if args.threads is not None:
         validate.integer("--threads", args.threads, low=1, high=numba.config.NUMBA_NUM_THREADS)
         integrate.set_threads(args.threads)
-    box = control_box(args.box, tau_abdo=args.tau_abdo, tau_wing=args.tau_wing, F=args.force)
+    box = box_from_arguments(args)
     from moth import selection
 
     screen = selection.SCREEN_STEPS if args.screen_steps is None else (args.screen_steps or None)

@@ -9,6 +9,8 @@ are named and flown again. Paper scale: --runs 40 --duration 10 --samples 2500.
 
 from __future__ import annotations
 
+from moth.commands import add_box_arguments, box_from_arguments
+
 NAME = "sweep"
 HELP = "fly the study (groups x runs) into a folder of result files; resumable"
 
@@ -30,29 +32,19 @@ def add_arguments(parser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="study seed (default 0)")
     parser.add_argument("--screen-steps", type=int, default=None,
                         help="screening steps per 20 ms horizon (default: the engine's)")
-    parser.add_argument("--box", default="paper-text", metavar="NAME",
-                        help="control box preset: paper-text (default) or authors-code "
-                             "(docs/decisions.md §D7)")
-    parser.add_argument("--tau-abdo", default=None, metavar="LO,HI",
-                        help="override the abdominal torque range [dyn*cm], e.g. --tau-abdo=-2e5,2e5")
-    parser.add_argument("--tau-wing", default=None, metavar="LO,HI",
-                        help="override the wing torque range [dyn*cm]")
-    parser.add_argument("--force", default=None, metavar="LO,HI",
-                        help="override the wing force range [dyn]")
+    add_box_arguments(parser)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def run(args) -> int:
     import sys
 
-    from moth.boxes import control_box
     from moth.study.sweep import run_sweep
 
     res = run_sweep(args.out, runs=args.runs, duration=args.duration, samples=args.samples,
                     groups=args.groups, workers=args.workers, dask=args.dask, seed=args.seed,
                     screen_steps=args.screen_steps,
-                    box=control_box(args.box, tau_abdo=args.tau_abdo, tau_wing=args.tau_wing,
-                                    F=args.force), progress=not args.no_progress,
+                    box=box_from_arguments(args), progress=not args.no_progress,
                     command=" ".join(["moth"] + sys.argv[1:]))
     print(f"{res.out}: {res.skipped + res.flown} of {res.total} flights present "
           f"({res.flown} flown now, {res.skipped} kept, {len(res.rerun)} re-flown after a bad "
