@@ -192,9 +192,12 @@ def test_sigkill_then_resume(tmp_path):
         proc.wait()
     before = len(list((out / "flights").glob("*/run-*.nc")))
     assert 1 <= before <= 8
+    # The kill itself may land while a flight is being saved and leave its temporary file.
+    left_by_kill = len(_all_nc(out)) - before
+    assert left_by_kill in (0, 1)
     _killed_writer(sweep.flight_path(out, "fa-regular", 3))  # a flight being saved when killed
     _killed_writer(out / "manifest.json")
-    assert len(_all_nc(out)) == before + 1
+    assert len(_all_nc(out)) == before + left_by_kill + 1
     done = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     files = sorted((out / "flights").glob("*/run-*.nc"))
