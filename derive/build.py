@@ -161,7 +161,7 @@ def _lane_module(functions) -> str:
         ops[fn.name + "_lanes"] = n
     names = [fn.name + "_lanes" for fn in functions]
     doc = ("Lane kernels (structure-of-arrays, branch-free) of the accelerations and their "
-           "Jacobian, compiled by moth.integrate.")
+           "Jacobian, compiled by moth.engine.rosenbrock.")
     return (_header("Lane kernels of the two-body moth: many samples per call, for SIMD.", ops)
             + f'"""{doc}"""\n\nimport math\n\n'
             + "__all__ = [" + ", ".join(repr(n) for n in names + ["LANES"]) + "]\n\n"
@@ -225,7 +225,7 @@ def build() -> dict[str, str]:
                              "Linearisation about any operating point: M δq̈ + C δq̇ + K δq = B δu.",
                              linear, kernel=False),
         "kernels.py": _module("Single-sample kernels of the two-body moth, for numba.",
-                              "Single-sample kernels (math only) of rhs and jacobian, compiled by moth.integrate.",
+                              "Single-sample kernels (math only) of rhs and jacobian, compiled by moth.engine.integrate.",
                               kernels, kernel=True,
                               extra=f"#: Length of the constant vector c of constants_kernel.\nN_CONSTANTS = {n_const}\n"),
         "lanes.py": _lane_module(_lanes(exprs)),

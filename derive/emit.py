@@ -3,11 +3,14 @@
 Each generated function has three sections, after SymForce's generated code:
 ``# Input arrays`` (unpacking of the trailing axis), ``# Intermediate terms``
 (common subexpressions, shared by all outputs of the function) and
-``# Output terms``. Two flavours are printed from the same CSE:
+``# Output terms``. Three flavours are printed from the same CSE:
 
 - *batch* functions on numpy arrays with any leading batch shape ``(..., n)``;
 - *kernel* functions on one sample (1-D arrays, ``math`` only, writing into an
-  ``out`` array) for compilation with numba by the runtime.
+  ``out`` array) for compilation with numba by the runtime;
+- *lane* functions (:func:`emit_lanes`) on many samples stored
+  structure-of-arrays, branch-free, for the vectorised engine
+  (``moth.engine.rosenbrock``).
 """
 
 from __future__ import annotations

@@ -143,8 +143,8 @@ class Flight:
 
     @property
     def box(self):
-        """The control box the flight was flown with (:class:`moth.boxes.ControlBox`)."""
-        from moth.boxes import control_box
+        """The control box the flight was flown with (:class:`moth.controller.boxes.ControlBox`)."""
+        from moth.controller.boxes import control_box
 
         return control_box(self.settings["box"])
 

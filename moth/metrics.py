@@ -79,7 +79,7 @@ def tracking_error_executed(times, states, body_length: float) -> np.ndarray:
     ndarray, shape (m,)
         √((x(t) − x_goal(t))² + (y(t) − y_goal(t))²) / body length, dimensionless.
     """
-    from moth.goal import goal_state
+    from moth.controller.goal import goal_state
 
     return tracking_error(np.asarray(states), goal_state(np.asarray(times, float)), body_length)
 

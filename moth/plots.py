@@ -14,8 +14,8 @@ import math
 
 import numpy as np
 
+from moth.controller.goal import y_goal
 from moth.figstyle import MIN_FONT_PT, legend_beside
-from moth.goal import y_goal
 
 __all__ = ["PANELS", "draw_panels", "flight_panels"]
 

@@ -224,7 +224,7 @@ HORIZON_MAX = 1.0
 
 def flight_arguments(params, duration, samples, horizon, execute, seed_value, weight_values,
                      screen_steps, y0=None, steps=None, known_weights=()) -> None:
-    """Check the arguments of :func:`moth.control.fly` before anything is allocated.
+    """Check the arguments of :func:`moth.controller.tracker.fly` before anything is allocated.
 
     Parameters
     ----------
@@ -248,7 +248,7 @@ def flight_arguments(params, duration, samples, horizon, execute, seed_value, we
     steps : int, optional
         Accurate steps per horizon, ≥ 1 (default 20 µs steps).
     known_weights : collection of str
-        The loss-weight names (:data:`moth.control.WEIGHTS`).
+        The loss-weight names (:data:`moth.controller.tracker.WEIGHTS`).
 
     Raises
     ------
@@ -339,7 +339,7 @@ def dynamics(params, y0, step: float) -> None:
 def finite_dynamics(params, y, u, step: float) -> bool:
     """Whether rhs, Jacobian and one integration step are finite for every control in ``u``."""
     from moth.dynamics import jacobian, rhs
-    from moth.integrate import rollout
+    from moth.engine.integrate import rollout
 
     try:
         with np.errstate(all="ignore"):

@@ -37,7 +37,7 @@ def _odeint_chunk(args):
     group, abdomen, ub = args
     from scipy.integrate import odeint
 
-    from moth import integrate
+    from moth.engine import integrate
     from moth.model import params
 
     c = integrate.constants(params(group, abdomen))
@@ -54,12 +54,12 @@ def _odeint_chunk(args):
 
 
 def _warm(_):
-    from moth import integrate  # noqa: F401  (compiles / loads the rhs once per worker)
+    from moth.engine import integrate  # noqa: F401  (compiles / loads the rhs once per worker)
     return _odeint_chunk(("fa", "regular", np.zeros((1, 4))))
 
 
 def _hard(box, n, rng):
-    from moth.control import draw_controls
+    from moth.controller.tracker import draw_controls
 
     u = draw_controls(rng, n, box, True)
     lo, hi = box.tau_abdo
@@ -77,12 +77,13 @@ def main(argv=None) -> int:
 
     import numba as nb
 
-    from moth import integrate
-    from moth.control import ControlBox, _weight_vector, draw_controls, fly, loss
-    from moth.goal import goal_state
+    from moth.controller.boxes import ControlBox
+    from moth.controller.goal import goal_state
+    from moth.controller.selection import ladder, loss_bounds, select
+    from moth.controller.tracker import _weight_vector, draw_controls, fly, loss
+    from moth.engine import integrate
+    from moth.engine.reference import reference_rollout, scaled_error
     from moth.model import GROUPS, params
-    from moth.reference import reference_rollout, scaled_error
-    from moth.selection import ladder, loss_bounds, select
 
     boxes = {"paper-text": ControlBox(), "authors-code": ControlBox(tau_abdo=(-1e6, 1e6))}
     cores = os.cpu_count() or 1

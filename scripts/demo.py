@@ -33,7 +33,8 @@ HERE = pathlib.Path(__file__).resolve().parent
 def derivation_checks(out: pathlib.Path) -> list[str]:
     """Provenance of generated/ and an energy-balance check at random states."""
     from moth import dynamics, generated
-    from moth.control import ControlBox, draw_controls
+    from moth.controller.boxes import ControlBox
+    from moth.controller.tracker import draw_controls
     from moth.model import params
 
     p = params()
@@ -76,7 +77,7 @@ HEADER = [("| group | re-plans | tracking error, mean [body lengths] | tracking 
 
 def flights(out: pathlib.Path, duration: float, samples: int) -> list[str]:
     """One flight per group: result file, Fig. A2 panels, and a table (printed as it goes)."""
-    from moth.control import fly
+    from moth.controller.tracker import fly
     from moth.flight import save_flight
     from moth.model import GROUPS, params
     from moth.plots import flight_panels

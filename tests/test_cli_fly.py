@@ -35,7 +35,7 @@ def test_corrupt_and_truncated_files_are_named(tmp_path):
     bad.write_bytes(b"not a netcdf file")
     with pytest.raises(ResultFileError, match="bad.nc"):
         load_flight(bad)
-    from moth.control import fly
+    from moth.controller.tracker import fly
     from moth.model import params
 
     good = save_flight(fly(params(), duration=0.01, samples=10), tmp_path / "good.nc")
@@ -59,7 +59,7 @@ def test_fly_bad_options(argv, match, capsys):
 
 def test_fly_saves_the_flight_so_far_when_every_sample_diverges(tmp_path, monkeypatch, capsys):
     """`moth fly` writes the partial flight (complete = False) and exits 1 on FlightError."""
-    from moth import control
+    from moth.controller import tracker as control
     from moth.model import params
 
     partial = control.fly(params(), duration=0.01, samples=10, seed=2)

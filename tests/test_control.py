@@ -5,10 +5,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from moth import control
-from moth.control import ControlBox, FlightError, fly, loss
-from moth.goal import goal_state
-from moth.integrate import set_threads
+from moth.controller import tracker as control
+from moth.controller.boxes import ControlBox
+from moth.controller.goal import goal_state
+from moth.controller.tracker import FlightError, fly, loss
+from moth.engine.integrate import set_threads
 from moth.model import params
 
 SMALL = {"duration": 0.02, "samples": 60}
@@ -45,7 +46,7 @@ def test_flight_shapes_and_recorded_state_is_the_accurate_one():
     assert f.states.shape == (n + 1, 8) and f.controls.shape == (n, 4) and f.loss.shape == (n,)
     np.testing.assert_allclose(np.diff(f.times), 0.005)
     # Re-integrating the chosen control accurately from each state gives the recorded states.
-    from moth.integrate import rollout
+    from moth.engine.integrate import rollout
 
     for k in range(n):
         r = rollout(f.states[k], f.controls[k:k + 1], 0.02, p, fractions=(0.25,), full=True)
@@ -65,7 +66,7 @@ def test_winner_is_the_best_of_all_samples_without_screening():
     f = fly(p, duration=0.005, samples=40, seed=6, screen_steps=None, mid_steps=None)
     rng = np.random.default_rng(np.random.SeedSequence(6, spawn_key=(0,)))
     u = control.draw_controls(rng, 40, ControlBox(), True)
-    from moth.integrate import rollout
+    from moth.engine.integrate import rollout
 
     losses = loss(rollout(f.states[0], u, 0.02, p), goal_state(0.02))
     np.testing.assert_array_equal(f.controls[0], u[np.argmin(losses)])
@@ -73,7 +74,7 @@ def test_winner_is_the_best_of_all_samples_without_screening():
 
 def test_screening_divergence_is_recorded_per_replan(monkeypatch):
     """Samples non-finite at the screening tier are counted in Flight.diverged."""
-    import moth.selection as S
+    import moth.controller.selection as S
 
     real = S.rollout
 

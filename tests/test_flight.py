@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from moth.control import fly
+from moth.controller.tracker import fly
 from moth.dynamics import CONTROL_NAMES, CONTROL_UNITS, STATE_NAMES, STATE_UNITS
 from moth.flight import FORMAT, Flight, ResultFileError, load_flight, save_flight
 from moth.model import params

@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from moth import goal, metrics
+from moth import metrics
+from moth.controller import goal
 
 TABLE_A1 = [(0.2, "5"), (0.3, "3.3333"), (0.5, "2"), (0.7, "1.4286"), (1.1, "0.9091"),
             (1.7, "0.5882"), (2.9, "0.3448"), (4.3, "0.2326"), (7.9, "0.1266"), (13.7, "0.0730"),

@@ -6,11 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from moth.control import ControlBox, draw_controls
-from moth.integrate import ACCURATE_TOL, rollout, set_threads
+from moth.controller.boxes import ControlBox
+from moth.controller.selection import ladder
+from moth.controller.tracker import draw_controls
+from moth.engine.integrate import ACCURATE_TOL, rollout, set_threads
+from moth.engine.reference import reference_rollout, scaled_error
 from moth.model import params
-from moth.reference import reference_rollout, scaled_error
-from moth.selection import ladder
 
 Y0 = np.array([0.0, 0.0, math.pi / 2, 3 * math.pi / 2, 0.0, 0.0, 0.0, 0.0])
 
@@ -48,7 +49,7 @@ def test_accuracy_against_radau(abdomen, box):
 @pytest.mark.parametrize("box", [PAPER_TEXT, AUTHORS_CODE], ids=["paper-text", "authors-code"])
 def test_error_estimate_with_safety_bounds_the_cheap_tiers(abdomen, box):
     """The safety factor × the accumulated error estimate bounds the true error at every cheap tier
-    of the selection (10, 20, 40, 80 steps per 20 ms), its premise (moth.selection)."""
+    of the selection (10, 20, 40, 80 steps per 20 ms), its premise (moth.controller.selection)."""
     p = params("fa", abdomen)
     u = _hard_controls(box, 300, 7)
     exact = rollout(Y0, u, 0.02, p)

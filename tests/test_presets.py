@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from moth.control import PRESETS, ControlBox, control_box, draw_controls, fly
+from moth.controller.boxes import PRESETS, ControlBox, control_box
+from moth.controller.tracker import draw_controls, fly
 from moth.flight import load_flight, save_flight
 from moth.model import params
 

@@ -10,7 +10,7 @@ from test_stiffness import ETA, KAPPA, recording, write_trials
 from test_tracks import random_walk, write_dlc
 
 from moth import cli
-from moth.control import fly
+from moth.controller.tracker import fly
 from moth.experiment.stiffness import SNR_MIN, TrialRefused, analyse_directory, estimate
 from moth.model import params
 

@@ -2,17 +2,18 @@
 
 States come from real flights of every group under both control boxes. At each,
 all 2500 samples are integrated at the accurate setting (the brute-force
-reference of the paper's method) and compared with :func:`moth.selection.select`.
+reference of the paper's method) and compared with :func:`moth.controller.selection.select`.
 """
 
 import numpy as np
 import pytest
 
-from moth.control import ControlBox, _weight_vector, draw_controls, fly, loss
-from moth.goal import goal_state
-from moth.integrate import rollout
+from moth.controller.boxes import ControlBox
+from moth.controller.goal import goal_state
+from moth.controller.selection import ladder, loss_bounds, select
+from moth.controller.tracker import _weight_vector, draw_controls, fly, loss
+from moth.engine.integrate import rollout
 from moth.model import params
-from moth.selection import ladder, loss_bounds, select
 
 BOXES = {"paper-text": ControlBox(), "authors-code": ControlBox(tau_abdo=(-1e6, 1e6))}
 GROUPS = [(t, a) for t in ("fa", "fs", "ua", "us") for a in ("regular", "reduced")]
@@ -61,7 +62,7 @@ def test_brute_force_mode_integrates_every_sample():
 
 def test_samples_that_diverge_cheaply_are_still_considered(monkeypatch):
     """A sample that is non-finite at a cheap tier gets [0, inf) and goes on to the accurate tier."""
-    import moth.selection as S
+    import moth.controller.selection as S
 
     p = params("fa")
     y = np.array([0.0, 0.0, np.pi / 2, 3 * np.pi / 2, 0, 0, 0, 0])
@@ -85,7 +86,7 @@ def test_samples_that_diverge_cheaply_are_still_considered(monkeypatch):
 
 
 def test_samples_that_diverge_accurately_are_never_chosen(monkeypatch):
-    import moth.selection as S
+    import moth.controller.selection as S
 
     p = params("fa")
     y = np.array([0.0, 0.0, np.pi / 2, 3 * np.pi / 2, 0, 0, 0, 0])

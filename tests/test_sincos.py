@@ -3,7 +3,7 @@
 import numpy as np
 from moth.generated.lanes import LANES
 
-from moth.sincos import trig_lanes
+from moth.engine.sincos import trig_lanes
 
 
 def _trig(x):

@@ -136,7 +136,7 @@ def test_corrupt_and_truncated_files_named_and_reflown(serial, tmp_path):
 
 
 def test_failed_flight_saved_and_not_retried(tmp_path, monkeypatch):
-    from moth import control
+    from moth.controller import tracker as control
 
     real = control.fly
 
@@ -366,7 +366,7 @@ def test_resume_without_manifest_checks_every_file(serial, tmp_path, change, mat
 
 
 def test_check_settings():
-    from moth.control import control_box
+    from moth.controller.boxes import control_box
 
     rec = {"duration": 0.02, "samples": 20, "mid_steps": 40, "tol": 1e-7,
            "box": control_box().as_dict()}

@@ -18,7 +18,7 @@ def add_box_arguments(p) -> None:
 
 
 def box_from_arguments(args):
-    """The :class:`moth.boxes.ControlBox` the options of :func:`add_box_arguments` name."""
-    from moth.boxes import control_box
+    """The :class:`moth.controller.boxes.ControlBox` the options of :func:`add_box_arguments` name."""
+    from moth.controller.boxes import control_box
 
     return control_box(args.box, tau_abdo=args.tau_abdo, tau_wing=args.tau_wing, F=args.force)

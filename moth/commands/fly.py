@@ -35,10 +35,10 @@ def add_arguments(p):
     p.add_argument("--seed", type=int, default=0, help="seed of the whole flight (default 0)")
     p.add_argument("--screen-steps", type=int, default=None,
                    help="steps per horizon of the selection's screening tier (default "
-                        "moth.selection.SCREEN_STEPS; 0: integrate every sample accurately; §D13)")
+                        "moth.controller.selection.SCREEN_STEPS; 0: integrate every sample accurately; §D13)")
     p.add_argument("--mid-steps", type=int, default=None,
                    help="steps per horizon of the selection's last cheap tier; the tiers between "
-                        "double the steps (default moth.selection.MID_STEPS; 0: one cheap tier)")
+                        "double the steps (default moth.controller.selection.MID_STEPS; 0: one cheap tier)")
     add_box_arguments(p)
     p.add_argument("--params", type=pathlib.Path, default=None, help="TOML file of parameter overrides")
     p.add_argument("--threads", type=int, default=None, help="numba threads (default all cores)")
@@ -51,8 +51,9 @@ def add_arguments(p):
 def run(args) -> int:
     import numba
 
-    from moth import integrate, validate
-    from moth.control import FlightError, fly
+    from moth import validate
+    from moth.controller.tracker import FlightError, fly
+    from moth.engine import integrate
     from moth.flight import save_flight
     from moth.model import params
 
@@ -63,7 +64,7 @@ def run(args) -> int:
         validate.integer("--threads", args.threads, low=1, high=numba.config.NUMBA_NUM_THREADS)
         integrate.set_threads(args.threads)
     box = box_from_arguments(args)
-    from moth import selection
+    from moth.controller import selection
 
     screen = selection.SCREEN_STEPS if args.screen_steps is None else (args.screen_steps or None)
     mid = selection.MID_STEPS if args.mid_steps is None else (args.mid_steps or None)

@@ -304,7 +304,7 @@ def _scale(manifest: dict, df) -> dict:
 
     below = [f"{k} {opt.get(k)} < {v}" for k, v in PAPER_SCALE.items()
              if opt.get(k) is not None and opt.get(k) < v]
-    from moth.boxes import control_box
+    from moth.controller.boxes import control_box
 
     recorded = manifest.get("study", {}).get("box")
     boxes = sorted(set(df["box"])) if len(df) and "box" in df else []

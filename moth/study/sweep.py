@@ -28,7 +28,7 @@ refused, naming the difference, if the manifest records other settings, and
 also, with or without a manifest, if a kept file records other controller
 settings or another control box (:func:`check_settings`): nothing flown under
 other settings is kept or overwritten. A flight that fails (every sample of a re-plan diverged,
-:class:`moth.control.FlightError`) is saved with ``complete = False`` and
+:class:`moth.controller.tracker.FlightError`) is saved with ``complete = False`` and
 counted; it is not retried.
 
 Parallelism
@@ -217,7 +217,7 @@ def _check_resume(out, study: dict) -> dict | None:
 def _difference(key, there, now) -> str:
     """``key: <there> there, <now> now``; control boxes by name and bounds."""
     if key == "box":
-        from moth.boxes import control_box
+        from moth.controller.boxes import control_box
 
         def show(b):
             return "not recorded" if b is None else control_box(b).describe()
@@ -233,7 +233,7 @@ def check_settings(recorded: dict, fly_kwargs: dict) -> list:
     recorded : dict
         ``Flight.settings`` as read from the file.
     fly_kwargs : dict
-        The options the sweep passes to :func:`moth.control.fly` (``box`` a ControlBox);
+        The options the sweep passes to :func:`moth.controller.tracker.fly` (``box`` a ControlBox);
         an option that is None (left to ``fly``'s default) is not compared.
 
     Returns
@@ -241,7 +241,7 @@ def check_settings(recorded: dict, fly_kwargs: dict) -> list:
     list of str
         One ``key: <file> there, <study> now`` per difference; empty if they agree.
     """
-    from moth.boxes import control_box
+    from moth.controller.boxes import control_box
 
     diffs = []
     for key, want in sorted(fly_kwargs.items()):
@@ -271,7 +271,7 @@ def plan(groups, runs: int, seed: int, fly_kwargs: dict) -> list:
 
 def _init_worker(parent_pid: int | None = None) -> None:
     """Set one numba thread; with ``parent_pid``, exit as soon as that parent is gone."""
-    from moth.integrate import set_threads
+    from moth.engine.integrate import set_threads
 
     if parent_pid is not None:
         import threading
@@ -290,7 +290,7 @@ def _watch_parent(parent_pid: int, every: float = 0.2) -> None:
 
 def fly_task(task: Task, single_thread: bool = True):
     """Fly one task; returns (task, flight, generated hash). A FlightError gives its partial flight."""
-    from moth.control import FlightError, fly
+    from moth.controller.tracker import FlightError, fly
     from moth.generated import SOURCE_HASH
     from moth.model import params
 
@@ -452,14 +452,14 @@ def run_sweep(out, runs: int = 40, duration: float = 10.0, samples: int = 2500, 
         Study seed, ≥ 0; flight seeds come from it (:func:`flight_seed`).
     screen_steps, mid_steps : int, optional
         Steps per horizon of the selection's tiers; default
-        :data:`moth.selection.SCREEN_STEPS` and :data:`moth.selection.MID_STEPS`.
+        :data:`moth.controller.selection.SCREEN_STEPS` and :data:`moth.controller.selection.MID_STEPS`.
     tol : float, optional
-        Tolerance of the accurate setting; default :data:`moth.integrate.ACCURATE_TOL`.
+        Tolerance of the accurate setting; default :data:`moth.engine.integrate.ACCURATE_TOL`.
     horizon, execute
-        Passed to :func:`moth.control.fly`.
-    box : str or moth.boxes.ControlBox, optional
+        Passed to :func:`moth.controller.tracker.fly`.
+    box : str or moth.controller.boxes.ControlBox, optional
         Control box: a preset name (``"paper-text"``, the default, or ``"authors-code"``)
-        or a box (:func:`moth.boxes.control_box`); recorded in the manifest and in every
+        or a box (:func:`moth.controller.boxes.control_box`); recorded in the manifest and in every
         result file, and part of the study's settings (docs/decisions.md §D7).
     progress : bool
         Show progress on stderr (flights done / total, with ETA): a tqdm bar on a
@@ -480,10 +480,10 @@ def run_sweep(out, runs: int = 40, duration: float = 10.0, samples: int = 2500, 
         in ``out`` with other settings (in its manifest or in a result file), another
         sweep running in ``out``.
     """
-    from moth.boxes import control_box
+    from moth.controller.boxes import control_box
+    from moth.controller.selection import MID_STEPS, SCREEN_STEPS
+    from moth.engine.integrate import ACCURATE_TOL
     from moth.generated import SOURCE_HASH
-    from moth.integrate import ACCURATE_TOL
-    from moth.selection import MID_STEPS, SCREEN_STEPS
 
     t0 = time.perf_counter()
     box = control_box(box)

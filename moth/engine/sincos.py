@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import math
 
+from moth.engine.jit import compiled
 from moth.generated.lanes import LANES as _L
-from moth.jit import compiled
 
 __all__ = ["sin_cos", "trig_lanes"]
 
@@ -64,7 +64,7 @@ def trig_lanes(state, trig, n):
     """(sin θ, cos θ, sin φ, cos φ) of lanes 0 … n − 1 of a flat lane state.
 
     ``state`` (8 · LANES,) and ``trig`` (4 · LANES,) flat lane arrays (entry k of
-    a lane at ``[k * LANES + lane]``, see :mod:`moth.rosenbrock`).
+    a lane at ``[k * LANES + lane]``, see :mod:`moth.engine.rosenbrock`).
     """
     for lane in range(n):
         s, c = sin_cos(state[2 * _L + lane])

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from moth.integrate import _jac, _rhs, body_controls, constants
+from moth.engine.integrate import _jac, _rhs, body_controls, constants
 from moth.model import Params
 
 __all__ = ["SCALE", "reference_rollout", "scaled_error"]

@@ -1,4 +1,4 @@
-"""Lane-blocked ROS34PW2 (and RK4) rollouts: the compiled core of :mod:`moth.integrate`.
+"""Lane-blocked ROS34PW2 (and RK4) rollouts: the compiled core of :mod:`moth.engine.integrate`.
 
 Samples are processed in blocks of :data:`LANES`, stored structure-of-arrays
 in flat arrays (entry k of a lane at ``y[k * LANES + lane]``, LANES a
@@ -7,7 +7,7 @@ arithmetic that LLVM vectorises (AVX2/AVX-512): with a literal row stride it
 can prove that rows never overlap, and each loop writes arrays it does not
 read. The dynamics come only from
 the generated lane kernels (``moth.generated.lanes``); sin and cos come from
-:func:`moth.sincos.trig_lanes`. Blocks run in parallel (numba ``prange``).
+:func:`moth.engine.sincos.trig_lanes`. Blocks run in parallel (numba ``prange``).
 
 Every lane is computed on its own, with the same instructions whatever its
 neighbours, so a sample's result does not depend on the batch it is in or on
@@ -33,7 +33,7 @@ Each step's embedded difference y₁ − ŷ₁, filtered as d = (I − hγJ)⁻�
 keeps), estimates the local error of the order-2 solution, an overestimate of
 the order-3 one. Along a rollout the
 estimates are accumulated with the kinematic coupling q̇ = v:
-E_v ← E_v + |d_v|, E_q ← E_q + |d_q| + h E_v. :mod:`moth.control` multiplies E
+E_v ← E_v + |d_v|, E_q ← E_q + |d_q| + h E_v. :mod:`moth.controller.tracker` multiplies E
 by a safety factor to bound the screened loss.
 """
 
@@ -44,9 +44,9 @@ import math
 import numpy as np
 from numba import prange
 
+from moth.engine.jit import compiled
+from moth.engine.sincos import trig_lanes
 from moth.generated.lanes import LANES, acc_jacobian_lanes, acc_lanes
-from moth.jit import compiled
-from moth.sincos import trig_lanes
 
 __all__ = [
     "LANES",

@@ -11,9 +11,9 @@ Every re-plan (every ``execute × horizon`` = 5 ms by default) the controller
 
 Selection and the recorded flight
 ---------------------------------
-Step 2–4 are done by :func:`moth.selection.select`: it returns the sample that
+Step 2–4 are done by :func:`moth.controller.selection.select`: it returns the sample that
 integrating *every* sample at the accurate setting
-(:data:`moth.integrate.ACCURATE_TOL`, scaled error ≤ 1e-5 against Radau) would
+(:data:`moth.engine.integrate.ACCURATE_TOL`, scaled error ≤ 1e-5 against Radau) would
 choose, while integrating accurately only the few samples whose screened loss
 bounds could still beat the best one (a certified branch and bound over three
 tiers; docs/decisions.md §D13). What the flight records (the next initial
@@ -39,13 +39,13 @@ import time
 
 import numpy as np
 
-from moth import goal as goal_mod
 from moth import metrics, validate
-from moth.boxes import PRESETS, ControlBox, control_box
+from moth.controller import goal as goal_mod
+from moth.controller.boxes import PRESETS, ControlBox, control_box
+from moth.controller.selection import MID_STEPS, SCREEN_STEPS, select, weighted_loss
+from moth.engine.integrate import ACCURATE_TOL
 from moth.flight import Flight
-from moth.integrate import ACCURATE_TOL
 from moth.model import Params
-from moth.selection import MID_STEPS, SCREEN_STEPS, select, weighted_loss
 
 __all__ = ["PRESETS", "WEIGHTS", "ControlBox", "Flight", "FlightError", "control_box", "draw_controls",
            "fly", "loss"]
@@ -120,11 +120,11 @@ def fly(params: Params, duration: float = 10.0, samples: int = 2500, horizon: fl
         or a box (:func:`control_box`; docs/decisions.md §D7).
     screen_steps, mid_steps : int or None
         Fixed steps per horizon of the selection's first and last cheap tiers
-        (:func:`moth.selection.ladder`: 10, 20, 40, 80 by default);
+        (:func:`moth.controller.selection.ladder`: 10, 20, 40, 80 by default);
         ``screen_steps=None`` integrates every sample at the accurate setting
         (the brute-force reference). They change the cost, never the winner.
     tol : float
-        Tolerance of the accurate setting (default :data:`moth.integrate.ACCURATE_TOL`).
+        Tolerance of the accurate setting (default :data:`moth.engine.integrate.ACCURATE_TOL`).
     y0 : array (8,), optional
         Initial state; default at rest at the origin, θ₀ = params.theta0, φ₀ = params.phi0.
     progress : bool

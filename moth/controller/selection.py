@@ -2,7 +2,7 @@
 
 The paper's controller keeps, among N constant controls, the one whose end
 state has the lowest loss (eq. 3). Integrating all N samples at the accurate
-setting (:data:`moth.integrate.ACCURATE_TOL`) and taking the argmin defines
+setting (:data:`moth.engine.integrate.ACCURATE_TOL`) and taking the argmin defines
 the *exact* winner. :func:`select` returns that same winner while integrating
 accurately only the samples that could be it.
 
@@ -17,7 +17,7 @@ Each sample is integrated at increasing accuracy, by tiers:
 - the last survivors at the accurate setting.
 
 The cheap tiers return the accumulated embedded error estimate E of every
-sample (:mod:`moth.rosenbrock`). With δ = s · E taken as a bound on
+sample (:mod:`moth.engine.rosenbrock`). With δ = s · E taken as a bound on
 the end state's error (s the tier's safety factor, :func:`safety_for`), the
 loss L = Σ w_k (s_k − g_k)² of the accurate end
 state lies in [Σ w_k max(0, |s_k − g_k| − δ_k)², Σ w_k (|s_k − g_k| + δ_k)²].
@@ -49,7 +49,7 @@ import dataclasses
 
 import numpy as np
 
-from moth.integrate import ACCURATE_TOL, block_size, rollout
+from moth.engine.integrate import ACCURATE_TOL, block_size, rollout
 from moth.model import Params
 
 __all__ = ["MID_STEPS", "SCREEN_STEPS", "Selection", "ladder", "loss_bounds", "safety_for", "select",

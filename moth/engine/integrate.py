@@ -6,7 +6,7 @@ Jacobian. Two settings:
 
 - **fixed steps** (``steps=``), optionally with the Jacobian frozen for
   ``jac_every`` steps (a W-method keeps its order with any Jacobian): the
-  cheap tiers of the controller's selection (:mod:`moth.selection`);
+  cheap tiers of the controller's selection (:mod:`moth.controller.selection`);
 - **error-controlled steps** (``tol=``), each sample with its own step size:
   the *accurate setting* (:data:`ACCURATE_TOL`, scaled error ≤ 1e-5 against
   Radau at rtol 1e-11, checked in the tests and the benchmark for both abdomen
@@ -19,7 +19,7 @@ overdamped, so the linearised system has a real eigenvalue near −6.4e4 s⁻¹
 no step limit from that eigenvalue: its step is set by accuracy alone, i.e. by
 how fast the bodies turn (up to ~1500 rad/s under the largest random torques).
 
-The compiled core (:mod:`moth.rosenbrock`) runs blocks of 64 samples stored
+The compiled core (:mod:`moth.engine.rosenbrock`) runs blocks of 64 samples stored
 structure-of-arrays, so the generated lane kernels vectorise across samples.
 Every sample is integrated on its own: results do not depend on the number of
 threads or on the other samples in the batch.
@@ -34,9 +34,9 @@ import os
 import numba as nb
 import numpy as np
 
-from moth import rosenbrock
+from moth.engine import rosenbrock
+from moth.engine.jit import compiled
 from moth.generated.kernels import N_CONSTANTS, constants_kernel, jacobian_kernel, rhs_kernel
-from moth.jit import compiled
 from moth.model import Params
 
 __all__ = [
@@ -91,7 +91,7 @@ class Rollout:
         False where the state became non-finite (the sample diverged) or, with
         ``tol``, where the step size collapsed.
     err : ndarray, shape (N, 8)
-        Accumulated embedded error estimate E (see :mod:`moth.rosenbrock`);
+        Accumulated embedded error estimate E (see :mod:`moth.engine.rosenbrock`);
         inf where not ok.
     steps : ndarray of int, shape (N,)
         Steps taken by each sample.
@@ -164,7 +164,7 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
     --------
     >>> import numpy as np
     >>> from moth.model import params
-    >>> from moth.integrate import ACCURATE_TOL, rollout
+    >>> from moth.engine.integrate import ACCURATE_TOL, rollout
     >>> y0 = np.array([0, 0, np.pi / 2, 3 * np.pi / 2, 0, 0, 0, 0])
     >>> end = rollout(y0, np.zeros((1, 4)), 0.02, params(), steps=200)
     >>> round(float(end[0, 1]), 4)  # free fall: y = −g t²/2

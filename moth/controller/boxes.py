@@ -4,7 +4,7 @@ Control authority is not settled by the paper, so it is a study factor with two 
 boxes (docs/decisions.md §D7): ``paper-text`` (the default) and ``authors-code``.
 :func:`control_box` builds a box from a preset name or a box with per-bound overrides;
 a box is named by its bounds (a preset's name, else ``"custom"``). Re-exported by
-:mod:`moth.control`.
+:mod:`moth.controller.tracker`.
 """
 
 from __future__ import annotations

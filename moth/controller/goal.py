@@ -1,0 +1,118 @@
+"""The flower's vertical motion, the goal signal of eq. 2.
+
+y_goal(t) = Σ_n A_n sin(2π f_n t) with the 11 prime-number frequencies of
+Table A1 and amplitudes from A.28, A_n = A₁ f₁ / f_n (A₁ = 5 cm, f₁ = 0.2 Hz),
+so every component has the same peak speed 2π A₁ f₁. The other goals are
+constant: x = 0, θ = π/2, ẋ = 0, θ̇ = 0 (φ is not a goal). See docs/decisions.md §D6.
+
+A configuration's goal is a :class:`Goal`: the task ``"track"`` (eq. 2) or
+``"hover"`` (y = ẏ = 0, the authors' Paper II hovering task), the goal angle θ
+and the amplitude A₁ of eq. 2.
+
+Examples
+--------
+>>> from moth.controller.goal import amplitudes
+>>> [round(float(a), 4) for a in amplitudes()[:3]]
+[5.0, 3.3333, 2.0]
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+__all__ = ["FREQUENCIES", "TASKS", "Goal", "amplitudes", "goal_state", "y_goal", "yd_goal"]
+
+#: Table A1 frequencies [Hz] (primes / 10).
+FREQUENCIES = (0.2, 0.3, 0.5, 0.7, 1.1, 1.7, 2.9, 4.3, 7.9, 13.7, 19.9)
+
+
+def amplitudes(a1: float = 5.0, f1: float = 0.2, frequencies=FREQUENCIES) -> np.ndarray:
+    """A_n = A₁ / (2π f_n) · 2π f₁ [cm] (A.28)."""
+    f = np.asarray(frequencies, dtype=np.float64)
+    return a1 * f1 / f
+
+
+def y_goal(t, a1: float = 5.0, f1: float = 0.2) -> np.ndarray:
+    """Goal height [cm] at times t [s] (eq. 2)."""
+    t = np.asarray(t, dtype=np.float64)[..., None]
+    f = np.asarray(FREQUENCIES)
+    return np.sum(amplitudes(a1, f1) * np.sin(2 * math.pi * f * t), axis=-1)
+
+
+def yd_goal(t, a1: float = 5.0, f1: float = 0.2) -> np.ndarray:
+    """Goal vertical speed dy_goal/dt [cm/s]."""
+    t = np.asarray(t, dtype=np.float64)[..., None]
+    f = np.asarray(FREQUENCIES)
+    return np.sum(amplitudes(a1, f1) * 2 * math.pi * f * np.cos(2 * math.pi * f * t), axis=-1)
+
+
+def goal_state(t, a1: float = 5.0, f1: float = 0.2, theta: float = math.pi / 2,
+               task: str = "track") -> np.ndarray:
+    """Goal as a state vector (..., 8): (0, y_goal, θ_goal, NaN, 0, ẏ_goal, 0, NaN); φ is free.
+
+    ``task="hover"`` holds y = ẏ = 0.
+    """
+    t = np.asarray(t, dtype=np.float64)
+    g = np.zeros(t.shape + (8,))
+    if task == "track":
+        g[..., 1] = y_goal(t, a1, f1)
+        g[..., 5] = yd_goal(t, a1, f1)
+    elif task != "hover":
+        raise ValueError(f"goal.task: expected one of {', '.join(TASKS)}, got {task!r}")
+    g[..., 2] = theta
+    g[..., 3] = np.nan
+    g[..., 7] = np.nan
+    return g
+
+
+#: The goal tasks: the flower of eq. 2, or hovering at y = 0 (Paper II).
+TASKS = {"track": "follow the flower of eq. 2 (y = Σ A_n sin 2π f_n t, ẏ its derivative)",
+         "hover": "hover in place: y = ẏ = 0 (the authors' Paper II hovering task)"}
+
+
+@dataclasses.dataclass(frozen=True)
+class Goal:
+    """What the controller aims at, at every horizon's end (docs/decisions.md §D6).
+
+    Attributes
+    ----------
+    task : {"track", "hover"}
+        ``"track"`` follows eq. 2; ``"hover"`` holds y = ẏ = 0.
+    theta : float
+        Goal head-thorax angle [rad] (paper: π/2; the authors' code: π/4).
+    amplitude : float
+        A₁ of eq. 2 [cm] (5); the other amplitudes follow A.28.
+    f1 : float
+        f₁ of A.28 [Hz] (0.2).
+
+    The goal x = 0, ẋ = 0, θ̇ = 0 always; φ is not a goal.
+
+    Examples
+    --------
+    >>> Goal(task="hover").state([0.0, 1.0])[:, 1]
+    array([0., 0.])
+    """
+
+    task: str = "track"
+    theta: float = math.pi / 2
+    amplitude: float = 5.0
+    f1: float = 0.2
+
+    def __post_init__(self):
+        from moth import validate
+
+        validate.choice("goal.task", self.task, TASKS)
+        for name in ("theta", "amplitude", "f1"):
+            object.__setattr__(self, name, validate.number(f"goal.{name}", getattr(self, name)))
+        if self.f1 <= 0:
+            raise ValueError(f"goal.f1: expected a positive frequency [Hz], got {self.f1!r}")
+
+    def state(self, t) -> np.ndarray:
+        """The goal state (..., 8) at times ``t`` [s] (:func:`goal_state`)."""
+        return goal_state(t, self.amplitude, self.f1, self.theta, self.task)
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
