@@ -16,6 +16,7 @@ __all__ = ["COMMANDS", "HELP_GROUPS", "main"]
 #: Subcommand modules, in the order ``moth --help`` lists them.
 COMMANDS = [
     "moth.commands.derive",
+    "moth.commands.configs",
     "moth.commands.fly",
     "moth.commands.plot",
     "moth.commands.modes",
@@ -31,7 +32,7 @@ COMMANDS = [
 
 #: How ``moth --help`` groups the subcommands (by name); anything else goes under "other".
 HELP_GROUPS = {
-    "simulate": ("fly", "plot"),
+    "simulate": ("configs", "fly", "plot"),
     "study": ("sweep", "report"),
     "modal": ("modes",),
     "experiment": ("tracks", "stiffness", "incidence", "blind", "unblind"),

@@ -13,13 +13,17 @@ per state, control, predicted state, goal and metric, each with a CF
   ``diverged``, ``refined`` and the metrics ``tracking_error``, ``work``,
   ``cost_of_transport``.
 
-Parameters and settings are scalar attributes (``param_kappa``,
-``setting_samples``, …; derived values as ``derived_m2`` …); only nested
-settings are JSON (``setting_weights_json``, ``setting_box_json``). The
+The configuration the flight was flown with
+(:class:`moth.configuration.Configuration`) is the attribute ``configuration_json``
+(its name also as ``configuration``); the parameters the flight integrated and
+its settings are also scalar attributes, for reading without moth
+(``param_kappa``, ``setting_samples``, …; derived values as ``derived_m2`` …);
+only nested settings are JSON (``setting_weights_json``, ``setting_box_json``). The
 result file is that Dataset as NetCDF-4 (h5netcdf), written atomically
 (:mod:`moth.io`); :func:`load_flight` reads it back exactly, parameter
 overrides included. Files of the first format (one ``states`` matrix, JSON
-parameters) still load.
+parameters), and files without a configuration (its configuration is rebuilt
+from their parameters and settings: :func:`recorded_configuration`), still load.
 """
 
 from __future__ import annotations
@@ -38,7 +42,8 @@ from moth.io import ResultFileError, atomic_write
 from moth.model import Params
 from moth.model import params as make_params
 
-__all__ = ["FORMAT", "Flight", "ResultFileError", "from_xarray", "load_flight", "save_flight"]
+__all__ = ["FORMAT", "Flight", "ResultFileError", "from_xarray", "load_flight",
+           "recorded_configuration", "save_flight"]
 
 #: Version of the result-file layout written by :func:`save_flight`.
 FORMAT = 2
@@ -80,7 +85,11 @@ class Flight:
     refined : (n,) int — samples of the re-plan integrated at the accurate setting.
     tracking_error, work, cost_of_transport : (n,) — metrics per interval
         (1, erg, 1).
-    params : Params; settings : dict; seed : int; wall_time : s; complete : bool.
+    params : Params — the parameters integrated (the configuration's model).
+    settings : dict — duration and the controller's settings, flat (as files record them).
+    seed : int; wall_time : s; complete : bool.
+    config : moth.configuration.Configuration — everything that decided the flight.
+    planner : str — the planner's name (:data:`moth.controller.planner.PLANNERS`).
     """
 
     times: np.ndarray
@@ -99,6 +108,12 @@ class Flight:
     seed: int
     wall_time: float = 0.0
     complete: bool = True
+    config: object = None
+    planner: str = "random-sampling"
+
+    def __post_init__(self):
+        if self.config is None:
+            self.config = recorded_configuration(self.params, self.settings, self.states)
 
     def summary(self) -> dict:
         """Mean and median tracking error and cost of transport; refined samples; wall time.
@@ -204,6 +219,9 @@ class Flight:
             "tracking_error_definition": "horizon-end",
             "tracking_error_definitions_json": json.dumps(metrics.TRACKING_ERROR_DEFINITIONS),
             "cost_of_transport_definition": metrics.COST_OF_TRANSPORT_DEFINITION,
+            "configuration": self.config.name,
+            "configuration_json": self.config.to_json(),
+            "planner": self.planner,
         }
         for f in dataclasses.fields(self.params):
             v = getattr(self.params, f.name)
@@ -259,6 +277,45 @@ def _settings_from_attrs(attrs: dict) -> dict:
     return out
 
 
+def recorded_configuration(params: Params, settings: dict, states=None):
+    """The configuration of a flight recorded without one (files before configurations).
+
+    Its model is the recorded parameters (no scaling), its box and controller the recorded
+    settings, its goal the one every such flight had (eq. 2, θ = π/2, A₁ = 5 cm), its initial
+    velocities and position the first recorded state.
+    """
+    import dataclasses as dc
+
+    from moth.configuration import Configuration, Initial
+    from moth.controller.boxes import control_box
+    from moth.controller.settings import Settings
+
+    s, d = settings, Settings()
+    tiers = {k: (0 if int(s.get(k, -1)) < 0 else int(s[k])) for k in ("screen_steps", "mid_steps")}
+    controller = Settings(samples=int(s.get("samples", d.samples)),
+                          horizon=float(s.get("horizon", d.horizon)),
+                          execute=float(s.get("execute", d.execute)), tol=float(s.get("tol", d.tol)),
+                          weights=tuple(sorted(s.get("weights", d.weight_dict).items())), **tiers)
+    initial = Initial()
+    if states is not None and len(states):
+        y0 = np.asarray(states[0], dtype=float)
+        initial = Initial(**{n: float(y0[i]) for i, n in ((0, "x"), (1, "y"), (4, "xd"), (5, "yd"),
+                                                          (6, "thetad"), (7, "phid"))})
+    box = control_box(s["box"]) if "box" in s else control_box(None)
+    return Configuration(name="recorded", source="rebuilt from a result file's parameters and "
+                         "settings", params=dc.replace(params), initial=initial, box=box,
+                         controller=controller)
+
+
+def _config_from_attrs(attrs, params, settings, states):
+    text = attrs.get("configuration_json")
+    if text is None:
+        return recorded_configuration(params, settings, states)
+    from moth.configuration import from_dict
+
+    return from_dict(json.loads(text), "configuration_json")
+
+
 def from_xarray(ds) -> Flight:
     """The :class:`Flight` of a Dataset from :meth:`Flight.to_xarray` (or a flight file).
 
@@ -271,16 +328,18 @@ def from_xarray(ds) -> Flight:
         return np.stack([ds[f"{prefix}{n}"].values for n in STATE_NAMES], axis=-1)
 
     attrs = ds.attrs
+    params, settings, states = _params_from_attrs(attrs), _settings_from_attrs(attrs), col("")
     return Flight(
-        times=ds["time"].values, states=col(""),
+        times=ds["time"].values, states=states,
         controls=np.stack([ds[n].values for n in CONTROL_NAMES], axis=-1),
         predicted=col("predicted_"), goal=col("goal_"), loss=ds["loss"].values,
         diverged=ds["diverged"].values, refined=ds["refined"].values,
         tracking_error=ds["tracking_error"].values, work=ds["work"].values,
         cost_of_transport=ds["cost_of_transport"].values,
-        params=_params_from_attrs(attrs), settings=_settings_from_attrs(attrs),
+        params=params, settings=settings,
         seed=int(attrs["seed"]), wall_time=float(attrs["wall_time_s"]),
-        complete=bool(attrs["complete"]))
+        complete=bool(attrs["complete"]), config=_config_from_attrs(attrs, params, settings, states),
+        planner=str(attrs.get("planner", "random-sampling")))
 
 
 def _from_format1(ds) -> Flight:

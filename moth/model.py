@@ -30,6 +30,7 @@ __all__ = [
     "TREATMENTS",
     "Params",
     "params",
+    "read_overrides",
     "spheroid_inertia",
     "spheroid_mass",
 ]
@@ -261,6 +262,28 @@ def _validated(p: Params) -> Params:
     return p
 
 
+def read_overrides(path) -> dict:
+    """The top-level keys of a TOML file of parameter overrides, as a dict.
+
+    Raises
+    ------
+    FileNotFoundError, ValueError
+        A missing file, a folder or anything but a regular file, or text that is not TOML
+        (the message names the file).
+    """
+    path = pathlib.Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"parameter file {path} does not exist")
+    if path.is_dir():
+        raise ValueError(f"parameter file {path}: is a folder; expected a TOML file")
+    if not path.is_file():
+        raise ValueError(f"parameter file {path}: not a regular file; expected a TOML file")
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8-sig"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"parameter file {path}: not valid TOML ({exc})") from None
+
+
 def params(treatment: str = "fa", abdomen: str = "regular", toml: str | pathlib.Path | None = None,
            **overrides) -> Params:
     """The parameter object that every function of :mod:`moth` takes.
@@ -291,15 +314,7 @@ def params(treatment: str = "fa", abdomen: str = "regular", toml: str | pathlib.
     """
     file_values: dict = {}
     if toml is not None:
-        path = pathlib.Path(toml)
-        try:
-            file_values = tomllib.loads(path.read_text())
-        except FileNotFoundError:
-            raise FileNotFoundError(f"parameter file {path} does not exist") from None
-        except IsADirectoryError:
-            raise ValueError(f"parameter file {path}: is a folder; expected a TOML file") from None
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise ValueError(f"parameter file {path}: not valid TOML ({exc})") from None
+        file_values = read_overrides(toml)
         treatment = file_values.pop("treatment", treatment)
         abdomen = file_values.pop("abdomen", abdomen)
     merged = {**file_values, **overrides}

@@ -59,7 +59,7 @@ def _warm(_):
 
 
 def _hard(box, n, rng):
-    from moth.controller.tracker import draw_controls
+    from moth.controller.planner import draw_controls
 
     u = draw_controls(rng, n, box, True)
     lo, hi = box.tau_abdo
@@ -79,8 +79,9 @@ def main(argv=None) -> int:
 
     from moth.controller.boxes import ControlBox
     from moth.controller.goal import goal_state
+    from moth.controller.planner import draw_controls, loss, weight_vector
     from moth.controller.selection import ladder, loss_bounds, select
-    from moth.controller.tracker import _weight_vector, draw_controls, fly, loss
+    from moth.controller.tracker import fly
     from moth.engine import integrate
     from moth.engine.reference import reference_rollout, scaled_error
     from moth.model import GROUPS, params
@@ -173,7 +174,7 @@ def main(argv=None) -> int:
                           f"steps median {np.median(r.steps):.0f}, max {r.steps.max()}")))
 
     # -- the certificate at states of real flights ---------------------------------------
-    w = _weight_vector()
+    w = weight_vector()
     same = total = inside = checked = 0
     for name, box in boxes.items():
         for g in ("fs-reduced", "us-regular", "ua-reduced"):

@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+from flying import flown
 
 from moth.cli import main
 from moth.flight import ResultFileError, load_flight, save_flight
@@ -35,10 +36,10 @@ def test_corrupt_and_truncated_files_are_named(tmp_path):
     bad.write_bytes(b"not a netcdf file")
     with pytest.raises(ResultFileError, match="bad.nc"):
         load_flight(bad)
-    from moth.controller.tracker import fly
+    
     from moth.model import params
 
-    good = save_flight(fly(params(), duration=0.01, samples=10), tmp_path / "good.nc")
+    good = save_flight(flown(params(), duration=0.01, samples=10), tmp_path / "good.nc")
     data = good.read_bytes()
     trunc = tmp_path / "trunc.nc"
     trunc.write_bytes(data[: len(data) // 2])
@@ -59,10 +60,11 @@ def test_fly_bad_options(argv, match, capsys):
 
 def test_fly_saves_the_flight_so_far_when_every_sample_diverges(tmp_path, monkeypatch, capsys):
     """`moth fly` writes the partial flight (complete = False) and exits 1 on FlightError."""
+    from moth.configuration import configuration
     from moth.controller import tracker as control
     from moth.model import params
 
-    partial = control.fly(params(), duration=0.01, samples=10, seed=2)
+    partial = control.fly(configuration(params=params(), samples=10), duration=0.01, seed=2)
     partial.complete = False
 
     def failing(*args, **kwargs):

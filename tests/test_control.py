@@ -4,11 +4,12 @@ import dataclasses
 
 import numpy as np
 import pytest
+from flying import flown
 
-from moth.controller import tracker as control
 from moth.controller.boxes import ControlBox
 from moth.controller.goal import goal_state
-from moth.controller.tracker import FlightError, fly, loss
+from moth.controller.planner import draw_controls, loss
+from moth.controller.tracker import FlightError
 from moth.engine.integrate import set_threads
 from moth.model import params
 
@@ -23,25 +24,25 @@ def _same(a, b):
 
 def test_same_seed_same_flight_and_other_seed_differs():
     p = params("fa")
-    a, b = fly(p, seed=3, **SMALL), fly(p, seed=3, **SMALL)
+    a, b = flown(p, seed=3, **SMALL), flown(p, seed=3, **SMALL)
     _same(a, b)
-    c = fly(p, seed=4, **SMALL)
+    c = flown(p, seed=4, **SMALL)
     assert not np.array_equal(a.controls, c.controls)
 
 
 def test_one_and_two_threads_fly_the_same():
     p = params("us", "reduced")
     set_threads(1)
-    a = fly(p, seed=9, **SMALL)
+    a = flown(p, seed=9, **SMALL)
     set_threads(2)
-    b = fly(p, seed=9, **SMALL)
+    b = flown(p, seed=9, **SMALL)
     set_threads(None)
     _same(a, b)
 
 
 def test_flight_shapes_and_recorded_state_is_the_accurate_one():
     p = params("fs")
-    f = fly(p, seed=1, **SMALL)
+    f = flown(p, seed=1, **SMALL)
     n = 4  # 20 ms / 5 ms
     assert f.states.shape == (n + 1, 8) and f.controls.shape == (n, 4) and f.loss.shape == (n,)
     np.testing.assert_allclose(np.diff(f.times), 0.005)
@@ -56,16 +57,16 @@ def test_flight_shapes_and_recorded_state_is_the_accurate_one():
 
 
 def test_underactuated_never_uses_wing_torque():
-    f = fly(params("ua"), seed=2, **SMALL)
+    f = flown(params("ua"), seed=2, **SMALL)
     assert np.all(f.controls[:, 3] == 0.0)
 
 
 def test_winner_is_the_best_of_all_samples_without_screening():
     """With screen_steps=None every sample is integrated accurately: the winner has the least loss."""
     p = params("fa")
-    f = fly(p, duration=0.005, samples=40, seed=6, screen_steps=None, mid_steps=None)
+    f = flown(p, duration=0.005, samples=40, seed=6, screen_steps=None, mid_steps=None)
     rng = np.random.default_rng(np.random.SeedSequence(6, spawn_key=(0,)))
-    u = control.draw_controls(rng, 40, ControlBox(), True)
+    u = draw_controls(rng, 40, ControlBox(), True)
     from moth.engine.integrate import rollout
 
     losses = loss(rollout(f.states[0], u, 0.02, p), goal_state(0.02))
@@ -87,14 +88,14 @@ def test_screening_divergence_is_recorded_per_replan(monkeypatch):
         return r
 
     monkeypatch.setattr(S, "rollout", fake)
-    f = fly(params("fa"), duration=0.005, samples=50, seed=0)
+    f = flown(params("fa"), duration=0.005, samples=50, seed=0)
     assert f.diverged[0] == 5
 
 
 def test_all_samples_diverging_raises_with_the_flight_so_far():
     box = ControlBox(F=(1e307, 1e308), tau_abdo=(1e307, 1e308), tau_wing=(1e307, 1e308))
     with pytest.raises(FlightError, match="diverged") as info:
-        fly(params("fa"), duration=0.02, samples=10, seed=0, box=box)
+        flown(params("fa"), duration=0.02, samples=10, seed=0, box=box)
     flight = info.value.flight
     assert flight.complete is False and len(flight.loss) == 0 and flight.states.shape == (1, 8)
 
@@ -109,7 +110,8 @@ def test_all_samples_diverging_raises_with_the_flight_so_far():
     ({"box": ControlBox(tau_abdo=(5.0, -5.0))}, r"box\.tau_abdo: empty range"),
     ({"weights": {"z": 1.0}}, "weights"),
     ({"duration": -1.0}, "duration"),
-    ({"screen_steps": 0}, "screen_steps"),
+    ({"screen_steps": -1}, "screen_steps"),
+    ({"screen_steps": 10**6}, "screen_steps"),
     ({"mid_steps": 2.5}, "mid_steps"),
     ({"tol": 0.0}, "tol"),
 ])
@@ -117,7 +119,7 @@ def test_bad_options_name_the_option(kw, match):
     args = dict(SMALL)
     args.update(kw)
     with pytest.raises(ValueError, match=match):
-        fly(params(), **args)
+        flown(params(), **args)
 
 
 def test_control_box_is_a_frozen_dataclass():

@@ -6,8 +6,8 @@ import json
 import numpy as np
 import pytest
 import xarray as xr
+from flying import flown
 
-from moth.controller.tracker import fly
 from moth.dynamics import CONTROL_NAMES, CONTROL_UNITS, STATE_NAMES, STATE_UNITS
 from moth.flight import FORMAT, Flight, ResultFileError, load_flight, save_flight
 from moth.model import params
@@ -20,7 +20,7 @@ ARRAYS = ("times", "states", "controls", "predicted", "goal", "loss", "diverged"
 def flight():
     """A flight with parameter overrides of every kind: a derived mass, a field, a bool, a string."""
     p = params("fs", "reduced", m2=0.5, kappa=20000.0, drag=False, inertia_formula="paper")
-    return fly(p, duration=0.02, samples=16, seed=11)
+    return flown(p, duration=0.02, samples=16, seed=11)
 
 
 def _assert_same(a: Flight, b: Flight):
@@ -47,7 +47,7 @@ def test_load_round_trips_exactly_with_overrides(flight, tmp_path):
 
 
 def test_round_trip_without_screening_and_unset_overrides(tmp_path):
-    f = fly(params("ua"), duration=0.01, samples=6, seed=2, screen_steps=None)
+    f = flown(params("ua"), duration=0.01, samples=6, seed=2, screen_steps=None)
     assert f.settings["screen_steps"] == -1
     _assert_same(f, load_flight(save_flight(f, tmp_path / "g.nc")))
 

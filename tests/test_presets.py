@@ -7,9 +7,10 @@ import math
 
 import numpy as np
 import pytest
+from flying import flown
 
 from moth.controller.boxes import PRESETS, ControlBox, control_box
-from moth.controller.tracker import draw_controls, fly
+from moth.controller.planner import draw_controls
 from moth.flight import load_flight, save_flight
 from moth.model import params
 
@@ -59,7 +60,7 @@ def test_authors_code_draws_wider_abdominal_torques():
 def test_fly_records_the_box(tmp_path):
     import xarray as xr
 
-    f = fly(params("fa"), duration=0.005, samples=10, seed=0, box="authors-code", screen_steps=4)
+    f = flown(params("fa"), duration=0.005, samples=10, seed=0, box="authors-code", screen_steps=4)
     assert f.box.name == "authors-code" and f.settings["box"]["tau_abdo"] == [-1e6, 1e6]
     path = save_flight(f, tmp_path / "f.nc")
     with xr.open_dataset(path, engine="h5netcdf") as ds:

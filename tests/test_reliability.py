@@ -6,11 +6,11 @@ import pickle
 import numpy as np
 import pandas as pd
 import pytest
+from flying import flown
 from test_stiffness import ETA, KAPPA, recording, write_trials
 from test_tracks import random_walk, write_dlc
 
 from moth import cli
-from moth.controller.tracker import fly
 from moth.experiment.stiffness import SNR_MIN, TrialRefused, analyse_directory, estimate
 from moth.model import params
 
@@ -29,7 +29,7 @@ from moth.model import params
 ])
 def test_fly_refuses_bad_arguments(kwargs, message):
     with pytest.raises(ValueError) as info:
-        fly(params(), **{"duration": 0.01, "samples": 5, **kwargs})
+        flown(params(), **{"duration": 0.01, "samples": 5, **kwargs})
     assert message in str(info.value)
 
 
@@ -37,7 +37,7 @@ def test_fly_refuses_bad_arguments(kwargs, message):
                                              ({"eta": 1e300}, "eta = 1e+300")])
 def test_parameters_with_non_finite_dynamics_are_named(override, named):
     with pytest.raises(ValueError, match="dynamics are not finite at the initial state") as info:
-        fly(params(**override), duration=0.01, samples=5)
+        flown(params(**override), duration=0.01, samples=5)
     assert named in str(info.value)
 
 

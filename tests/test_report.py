@@ -7,9 +7,10 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
+from flying import swept
 
 from moth.model import GROUPS
-from moth.study import report, sweep
+from moth.study import records, report
 
 TINY = {"duration": 0.02, "samples": 20, "screen_steps": 4, "seed": 3, "progress": False}
 
@@ -17,7 +18,7 @@ TINY = {"duration": 0.02, "samples": 20, "screen_steps": 4, "seed": 3, "progress
 @pytest.fixture(scope="module")
 def tiny_study(tmp_path_factory):
     out = tmp_path_factory.mktemp("study")
-    sweep.run_sweep(out, runs=2, workers=1, **TINY)
+    swept(out, runs=2, workers=1, **TINY)
     return out
 
 
@@ -66,7 +67,7 @@ def test_report_names_corrupt_file(tiny_study, tmp_path):
 
     work = tmp_path / "s"
     shutil.copytree(tiny_study, work)
-    bad = sweep.flight_path(work, "us-reduced", 1)
+    bad = records.flight_path(work, "us-reduced", 1)
     bad.write_bytes(bad.read_bytes()[:500])
     with pytest.raises(ValueError, match=str(bad)):
         report.write_report(work)
@@ -138,8 +139,8 @@ SMALL = {"runs": 2, "groups": ["fa-regular", "ua-reduced"], "workers": 1, **TINY
 @pytest.fixture(scope="module")
 def two_studies(tmp_path_factory):
     a, b = tmp_path_factory.mktemp("paper-text"), tmp_path_factory.mktemp("authors-code")
-    sweep.run_sweep(a, **SMALL)
-    sweep.run_sweep(b, box="authors-code", **SMALL)
+    swept(a, **SMALL)
+    swept(b, box="authors-code", **SMALL)
     return a, b
 
 
@@ -199,14 +200,14 @@ def test_report_refuses_file_in_another_groups_folder(two_studies, tmp_path):
     a, _ = two_studies
     work = tmp_path / "s"
     shutil.copytree(a, work)
-    stray = sweep.flight_path(work, "ua-reduced", 5)
-    shutil.copy(sweep.flight_path(work, "fa-regular", 1), stray)
+    stray = records.flight_path(work, "ua-reduced", 5)
+    shutil.copy(records.flight_path(work, "fa-regular", 1), stray)
     with pytest.raises(ValueError, match=f"{stray} records group fa-regular but lies in the "
                                          "folder of ua-reduced"):
         report.write_report(work)
     stray.unlink()
-    misplaced = sweep.flight_path(work, "fa-regular", 1)  # run 0's file under run 1's name
-    shutil.copy(sweep.flight_path(work, "fa-regular", 0), misplaced)
+    misplaced = records.flight_path(work, "fa-regular", 1)  # run 0's file under run 1's name
+    shutil.copy(records.flight_path(work, "fa-regular", 0), misplaced)
     with pytest.raises(ValueError, match=f"{misplaced} is not run 1 of fa-regular"):
         report.write_report(work)
 

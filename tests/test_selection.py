@@ -7,22 +7,23 @@ reference of the paper's method) and compared with :func:`moth.controller.select
 
 import numpy as np
 import pytest
+from flying import flown
 
 from moth.controller.boxes import ControlBox
 from moth.controller.goal import goal_state
+from moth.controller.planner import draw_controls, loss, weight_vector
 from moth.controller.selection import ladder, loss_bounds, select
-from moth.controller.tracker import _weight_vector, draw_controls, fly, loss
 from moth.engine.integrate import rollout
 from moth.model import params
 
 BOXES = {"paper-text": ControlBox(), "authors-code": ControlBox(tau_abdo=(-1e6, 1e6))}
 GROUPS = [(t, a) for t in ("fa", "fs", "ua", "us") for a in ("regular", "reduced")]
-W = _weight_vector()
+W = weight_vector()
 
 
 def _states(group, abdomen, box, n=2):
     """n states along a short real flight (the last ones, after the controller has acted)."""
-    f = fly(params(group, abdomen), duration=0.03, samples=300, seed=5, box=box)
+    f = flown(params(group, abdomen), duration=0.03, samples=300, seed=5, box=box)
     idx = np.linspace(2, len(f.loss), n).astype(int)
     return [(f.states[k], f.times[k]) for k in idx]
 

@@ -13,10 +13,11 @@ import time
 
 import numpy as np
 import pytest
+from flying import swept
 
 from moth.flight import load_flight
 from moth.model import GROUPS
-from moth.study import sweep
+from moth.study import design, records
 
 TINY = {"duration": 0.02, "samples": 20, "screen_steps": 4, "seed": 7, "progress": False}
 PAIR = ["ua-reduced", "fa-regular"]
@@ -40,15 +41,15 @@ def _same(a, b):
 @pytest.fixture(scope="module")
 def serial(tmp_path_factory):
     out = tmp_path_factory.mktemp("serial")
-    res = sweep.run_sweep(out, runs=2, groups=PAIR, workers=1, **TINY)
+    res = swept(out, runs=2, groups=PAIR, workers=1, **TINY)
     return out, res
 
 
 def test_flight_seed_by_group_and_run():
-    s = {sweep.flight_seed(0, g, r) for g in GROUPS for r in range(5)}
+    s = {design.flight_seed(0, g, r) for g in GROUPS for r in range(5)}
     assert len(s) == 40
-    assert sweep.flight_seed(0, "fa-regular", 3) == sweep.flight_seed(0, "fa-regular", 3)
-    assert sweep.flight_seed(1, "fa-regular", 3) != sweep.flight_seed(0, "fa-regular", 3)
+    assert design.flight_seed(0, "fa-regular", 3) == design.flight_seed(0, "fa-regular", 3)
+    assert design.flight_seed(1, "fa-regular", 3) != design.flight_seed(0, "fa-regular", 3)
 
 
 def test_serial_layout_and_manifest(serial):
@@ -56,10 +57,11 @@ def test_serial_layout_and_manifest(serial):
     assert (res.total, res.flown, res.skipped, res.failed) == (4, 4, 0, 0)
     for g in PAIR:
         for r in range(2):
-            f = load_flight(sweep.flight_path(out, g, r))
-            assert f.params.group == g and f.seed == sweep.flight_seed(7, g, r) and f.complete
+            f = load_flight(records.flight_path(out, g, r))
+            assert f.params.group == g and f.seed == design.flight_seed(7, g, r) and f.complete
     m = json.loads((out / "manifest.json").read_text())
-    assert m["options"]["runs"] == 2 and m["study"]["seed"] == 7
+    assert m["design"]["runs"] == 2 and m["design"]["seed"] == 7 and m["format"] == "moth-sweep/2"
+    assert [c["name"] for c in m["design"]["cells"]] == [g for g in GROUPS if g in PAIR]
     assert set(m["versions"]) >= {"moth", "numpy", "numba", "python"}
     from moth.generated import SOURCE_HASH
     assert m["generated_hash"] == SOURCE_HASH and m["status"] == "complete"
@@ -76,11 +78,11 @@ def test_open_study_is_one_dataset_over_group_and_run(serial, tmp_path):
     assert ds["F"].dims == ("group", "run", "replan_time")
     for g in PAIR:
         for r in range(2):
-            f = load_flight(sweep.flight_path(out, g, r))
+            f = load_flight(records.flight_path(out, g, r))
             one = ds.sel(group=g, run=r)
             np.testing.assert_array_equal(one["theta"], f.states[:, 2])
             np.testing.assert_array_equal(one["tracking_error"], f.tracking_error)
-            assert int(one["seed"]) == f.seed == sweep.flight_seed(7, g, r)  # uint64, exact
+            assert int(one["seed"]) == f.seed == design.flight_seed(7, g, r)  # uint64, exact
             assert str(one["param_abdomen"].values) == f.params.abdomen
     assert ds["seed"].dtype == np.uint64
     assert ds.attrs["setting_samples"] == TINY["samples"]  # the same for every flight
@@ -91,29 +93,29 @@ def test_open_study_is_one_dataset_over_group_and_run(serial, tmp_path):
 
 def test_rerun_skips_everything(serial):
     out, _ = serial
-    res = sweep.run_sweep(out, runs=2, groups=PAIR, workers=1, **TINY)
+    res = swept(out, runs=2, groups=PAIR, workers=1, **TINY)
     assert (res.flown, res.skipped) == (0, 4)
 
 
 def test_two_workers_same_data_any_order(serial, tmp_path):
     out, _ = serial
-    res = sweep.run_sweep(tmp_path, runs=2, groups=list(reversed(PAIR)), workers=2, **TINY)
+    res = swept(tmp_path, runs=2, groups=list(reversed(PAIR)), workers=2, **TINY)
     assert res.flown == 4
     _same(_data(out), _data(tmp_path))
 
 
 def test_subset_reproduces(serial, tmp_path):
     out, _ = serial
-    sweep.run_sweep(tmp_path, runs=1, groups=["fa-regular"], workers=1, **TINY)
-    a = load_flight(sweep.flight_path(out, "fa-regular", 0))
-    b = load_flight(sweep.flight_path(tmp_path, "fa-regular", 0))
+    swept(tmp_path, runs=1, groups=["fa-regular"], workers=1, **TINY)
+    a = load_flight(records.flight_path(out, "fa-regular", 0))
+    b = load_flight(records.flight_path(tmp_path, "fa-regular", 0))
     np.testing.assert_array_equal(a.states, b.states)
 
 
 def test_dask_local_cluster_same_data(serial, tmp_path):
     pytest.importorskip("distributed")
     out, _ = serial
-    res = sweep.run_sweep(tmp_path, runs=2, groups=PAIR, workers=2, dask="local", **TINY)
+    res = swept(tmp_path, runs=2, groups=PAIR, workers=2, dask="local", **TINY)
     assert res.flown == 4
     _same(_data(out), _data(tmp_path))
 
@@ -122,13 +124,13 @@ def test_corrupt_and_truncated_files_named_and_reflown(serial, tmp_path):
     out, _ = serial
     work = tmp_path / "study"
     shutil.copytree(out, work)
-    bad = sweep.flight_path(work, "fa-regular", 1)
-    trunc = sweep.flight_path(work, "ua-reduced", 0)
+    bad = records.flight_path(work, "fa-regular", 1)
+    trunc = records.flight_path(work, "ua-reduced", 0)
     bad.write_bytes(b"not a netcdf file")
     data = trunc.read_bytes()
     trunc.write_bytes(data[: len(data) // 3])
     messages = []
-    res = sweep.run_sweep(work, runs=2, groups=PAIR, workers=1, log=messages.append, **TINY)
+    res = swept(work, runs=2, groups=PAIR, workers=1, log=messages.append, **TINY)
     assert res.flown == 2 and sorted(res.rerun) == sorted([str(bad), str(trunc)])
     text = "\n".join(messages)
     assert str(bad) in text and str(trunc) in text
@@ -140,19 +142,19 @@ def test_failed_flight_saved_and_not_retried(tmp_path, monkeypatch):
 
     real = control.fly
 
-    def failing(params, **kw):
-        partial = real(params, **{**kw, "duration": 0.005})
+    def failing(config, duration, seed, **kw):
+        partial = real(config, duration=0.005, seed=seed)
         partial.complete = False
-        partial.settings = {**partial.settings, "duration": kw["duration"]}  # as a real failure
+        partial.settings = {**partial.settings, "duration": duration}  # as a real failure
         raise control.FlightError("all samples diverged", partial)
 
     monkeypatch.setattr(control, "fly", failing)
-    res = sweep.run_sweep(tmp_path, runs=1, groups=["ua-regular"], workers=1, log=lambda m: None,
+    res = swept(tmp_path, runs=1, groups=["ua-regular"], workers=1, log=lambda m: None,
                           **TINY)
     assert (res.flown, res.failed) == (1, 1)
-    assert not load_flight(sweep.flight_path(tmp_path, "ua-regular", 0)).complete
+    assert not load_flight(records.flight_path(tmp_path, "ua-regular", 0)).complete
     monkeypatch.setattr(control, "fly", real)
-    res = sweep.run_sweep(tmp_path, runs=1, groups=["ua-regular"], workers=1, **TINY)
+    res = swept(tmp_path, runs=1, groups=["ua-regular"], workers=1, **TINY)
     assert (res.flown, res.skipped, res.failed) == (0, 1, 1)
 
 
@@ -195,7 +197,7 @@ def test_sigkill_then_resume(tmp_path):
     # The kill itself may land while a flight is being saved and leave its temporary file.
     left_by_kill = len(_all_nc(out)) - before
     assert left_by_kill in (0, 1)
-    _killed_writer(sweep.flight_path(out, "fa-regular", 3))  # a flight being saved when killed
+    _killed_writer(records.flight_path(out, "fa-regular", 3))  # a flight being saved when killed
     _killed_writer(out / "manifest.json")
     assert len(_all_nc(out)) == before + left_by_kill + 1
     done = subprocess.run(cmd, check=False, capture_output=True, text=True, timeout=120)
@@ -221,7 +223,7 @@ def test_sigkill_then_resume(tmp_path):
 def test_bad_input(tmp_path, kw, match):
     args = {"runs": 1, "groups": ["fa-regular"], "workers": 1, **TINY, **kw}
     with pytest.raises(ValueError, match=match):
-        sweep.run_sweep(tmp_path / "out", **args)
+        swept(tmp_path / "out", **args)
     assert not list(tmp_path.glob("out/flights/*/*.nc"))
 
 
@@ -229,14 +231,14 @@ def test_unwritable_output_folder(tmp_path):
     blocker = tmp_path / "a-file"
     blocker.write_text("x")
     with pytest.raises(ValueError, match=f"out: {blocker / 'study'} is under {blocker}, which is a file"):
-        sweep.run_sweep(blocker / "study", runs=1, groups=["fa-regular"], workers=1, **TINY)
+        swept(blocker / "study", runs=1, groups=["fa-regular"], workers=1, **TINY)
 
 
 def test_resume_with_other_settings_refused(serial):
     out, _ = serial
     before = {p: p.stat().st_mtime_ns for p in (out / "flights").glob("*/*.nc")}
-    with pytest.raises(ValueError, match="samples: 20 there, 21 now"):
-        sweep.run_sweep(out, runs=2, groups=PAIR, workers=1, **{**TINY, "samples": 21})
+    with pytest.raises(ValueError, match="cell fa-regular: controller.samples: 21 now, 20 there"):
+        swept(out, runs=2, groups=PAIR, workers=1, **{**TINY, "samples": 21})
     assert before == {p: p.stat().st_mtime_ns for p in (out / "flights").glob("*/*.nc")}
 
 
@@ -258,7 +260,7 @@ def test_lock_removed_when_done_and_refuses_a_second_sweep(serial, tmp_path):
     fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
     try:
         with pytest.raises(ValueError, match="another sweep is running there"):
-            sweep.run_sweep(tmp_path, runs=1, groups=["fa-regular"], workers=1, **TINY)
+            swept(tmp_path, runs=1, groups=["fa-regular"], workers=1, **TINY)
     finally:
         held.close()
     assert (tmp_path / ".sweep.lock").exists()  # not removed by the refused sweep
@@ -266,7 +268,7 @@ def test_lock_removed_when_done_and_refuses_a_second_sweep(serial, tmp_path):
 
 def test_progress_off_a_terminal_is_plain_lines(tmp_path, capsys):
     kw = dict(TINY, progress=True)
-    sweep.run_sweep(tmp_path, runs=1, groups=["fa-regular", "fs-regular"], workers=1, **kw)
+    swept(tmp_path, runs=1, groups=["fa-regular", "fs-regular"], workers=1, **kw)
     err = capsys.readouterr().err
     assert "\r" not in err
     assert err.splitlines()[-1].startswith("sweep: 2/2 flights (100 %)")
@@ -339,16 +341,18 @@ def test_resume_under_another_box_refused(serial):
     out, _ = serial
     before = {p: p.stat().st_mtime_ns for p in (out / "flights").glob("*/*.nc")}
     m = json.loads((out / "manifest.json").read_text())
-    assert m["study"]["box"]["name"] == "paper-text" and m["options"]["box"]["tau_abdo"] == [-1e5, 1e5]
-    with pytest.raises(ValueError, match=r"box: paper-text \(.*\) there, authors-code \(.*\) now"):
-        sweep.run_sweep(out, runs=2, groups=PAIR, workers=1, box="authors-code", **TINY)
+    assert all(c["configuration"]["box"]["tau_abdo"] == [-1e5, 1e5] for c in m["design"]["cells"])
+    with pytest.raises(ValueError, match=r"box.tau_abdo: \[-1000000.0, 1000000.0\] now, "
+                                         r"\[-100000.0, 100000.0\] there"):
+        swept(out, runs=2, groups=PAIR, workers=1, box="authors-code", **TINY)
     assert before == {p: p.stat().st_mtime_ns for p in (out / "flights").glob("*/*.nc")}
 
 
 @pytest.mark.parametrize("change, match", [
-    ({"samples": 21}, "samples: 20 there, 21 now"),
-    ({"box": "authors-code"}, r"box: paper-text \(.*\) there, authors-code \(.*\) now"),
-    ({"duration": 0.025}, "duration: 0.02 there, 0.025 now"),
+    ({"samples": 21}, "controller.samples: 20 in the file, 21 in the study"),
+    ({"box": "authors-code"}, (r"box.tau_abdo: \[-100000.0, 100000.0\] in the file, "
+                               r"\[-1000000.0, 1000000.0\] in the study")),
+    ({"duration": 0.025}, "duration 0.02 s, expected 0.025 s"),
 ])
 def test_resume_without_manifest_checks_every_file(serial, tmp_path, change, match):
     out, _ = serial
@@ -357,21 +361,27 @@ def test_resume_without_manifest_checks_every_file(serial, tmp_path, change, mat
     (work / "manifest.json").unlink()
     before = {p: p.read_bytes() for p in (work / "flights").glob("*/*.nc")}
     with pytest.raises(ValueError, match=match) as err:
-        sweep.run_sweep(work, runs=2, groups=PAIR, workers=1, **{**TINY, **change})
-    assert str(sweep.flight_path(work, PAIR[1], 0)) in str(err.value)
+        swept(work, runs=2, groups=PAIR, workers=1, **{**TINY, **change})
+    assert str(records.flight_path(work, PAIR[1], 0)) in str(err.value)
     assert before == {p: p.read_bytes() for p in (work / "flights").glob("*/*.nc")}
     assert not (work / "manifest.json").exists()
-    res = sweep.run_sweep(work, runs=2, groups=PAIR, workers=1, **TINY)  # the same settings: kept
+    res = swept(work, runs=2, groups=PAIR, workers=1, **TINY)  # the same settings: kept
     assert (res.flown, res.skipped) == (0, 4)
 
 
-def test_check_settings():
-    from moth.controller.boxes import control_box
+def test_check_flight_names_every_difference(serial):
+    from moth.configuration import configuration
+    from moth.study.design import paper_design
 
-    rec = {"duration": 0.02, "samples": 20, "mid_steps": 40, "tol": 1e-7,
-           "box": control_box().as_dict()}
-    assert sweep.check_settings(rec, {"duration": 0.02, "samples": 20, "mid_steps": 40,
-                                      "tol": 1e-7, "box": control_box(), "steps": None}) == []
-    assert sweep.check_settings(rec, {"tol": 1e-6}) == ["tol: 1e-07 there, 1e-06 now"]
-    d = sweep.check_settings({"samples": 20}, {"samples": 20, "box": control_box()})
-    assert d == [f"box: not recorded there, {control_box().describe()} now"]
+    out, _ = serial
+    f = load_flight(records.flight_path(out, "fa-regular", 1))
+    base = configuration(samples=20, screen_steps=4)
+    d = paper_design(base, runs=2, duration=0.02, seed=7, groups=PAIR)
+    cell = d.cell("fa-regular")
+    assert records.check_flight(f, cell, 1, d) == []
+    assert records.check_flight(f, cell, 0, d)[0].startswith("seed ")
+    d2 = paper_design(base.replace(kappa=2300.0, screen_steps=10), runs=2, duration=0.025, seed=7,
+                      groups=PAIR)
+    problems = records.check_flight(f, d2.cell("fa-regular"), 1, d2)
+    assert problems == ["duration 0.02 s, expected 0.025 s",
+                        "params.kappa: 23000.0 in the file, 2300.0 in the study"]  # tiers: cost only

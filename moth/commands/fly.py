@@ -10,6 +10,12 @@ command exits with status 1. Without ``--out`` the file is
 ``flight-<group>-seed<seed>.nc`` in the current folder; the command says where it
 went. A flight of fewer than 20 re-plans (0.1 s), or not a whole number of them,
 gets a warning.
+
+The set-up is a configuration (``--config``: ``paper-2022``, the default,
+``code-2019``, ``code-2020`` or a TOML file; ``moth configs`` lists them,
+docs/decisions.md §D16); ``--params``, ``--treatment``, ``--abdomen``, the
+controller options, ``--box`` and the per-bound box options override it, in
+that order.
 """
 
 from __future__ import annotations
@@ -18,29 +24,16 @@ import json
 import pathlib
 import sys
 
-from moth.commands import add_box_arguments, box_from_arguments
+from moth.commands import add_configuration_arguments, configuration_from_arguments
 
 NAME = "fly"
 HELP = "fly the moth after the flower (the paper's sampling receding-horizon controller)"
 
 
 def add_arguments(p):
-    p.add_argument("--treatment", default="fa", help="fa, fs, ua or us (default fa; §D5)")
-    p.add_argument("--abdomen", default="regular", help="regular or reduced (default regular)")
+    add_configuration_arguments(p)
     p.add_argument("--duration", type=float, default=10.0, help="flight time [s] (default 10)")
-    p.add_argument("--samples", type=int, default=2500, help="controls per re-plan (default 2500; §D6)")
-    p.add_argument("--horizon", type=float, default=0.02, help="rollout horizon [s] (default 0.02)")
-    p.add_argument("--execute", type=float, default=0.25,
-                   help="fraction of the horizon executed per re-plan (default 0.25)")
     p.add_argument("--seed", type=int, default=0, help="seed of the whole flight (default 0)")
-    p.add_argument("--screen-steps", type=int, default=None,
-                   help="steps per horizon of the selection's screening tier (default "
-                        "moth.controller.selection.SCREEN_STEPS; 0: integrate every sample accurately; §D13)")
-    p.add_argument("--mid-steps", type=int, default=None,
-                   help="steps per horizon of the selection's last cheap tier; the tiers between "
-                        "double the steps (default moth.controller.selection.MID_STEPS; 0: one cheap tier)")
-    add_box_arguments(p)
-    p.add_argument("--params", type=pathlib.Path, default=None, help="TOML file of parameter overrides")
     p.add_argument("--threads", type=int, default=None, help="numba threads (default all cores)")
     p.add_argument("--out", type=pathlib.Path, default=None,
                    help="result file (.nc; default flight-<group>-seed<seed>.nc here)")
@@ -55,33 +48,24 @@ def run(args) -> int:
     from moth.controller.tracker import FlightError, fly
     from moth.engine import integrate
     from moth.flight import save_flight
-    from moth.model import params
 
-    p = params(args.treatment, args.abdomen, toml=args.params)
-    out = pathlib.Path(args.out or f"flight-{p.group}-seed{args.seed}.nc")
+    config = configuration_from_arguments(args)
+    out = pathlib.Path(args.out or f"flight-{config.group}-seed{args.seed}.nc")
     validate.output_file("--out", out)
     if args.threads is not None:
         validate.integer("--threads", args.threads, low=1, high=numba.config.NUMBA_NUM_THREADS)
         integrate.set_threads(args.threads)
-    box = box_from_arguments(args)
-    from moth.controller import selection
-
-    screen = selection.SCREEN_STEPS if args.screen_steps is None else (args.screen_steps or None)
-    mid = selection.MID_STEPS if args.mid_steps is None else (args.mid_steps or None)
-    if screen is None:
-        mid = None
+    s = config.controller
     status = 0
     try:
-        flight = fly(p, duration=args.duration, samples=args.samples, horizon=args.horizon,
-                     execute=args.execute, seed=args.seed, screen_steps=screen, mid_steps=mid,
-                     box=box, progress=not args.no_progress)
+        flight = fly(config, duration=args.duration, seed=args.seed, progress=not args.no_progress)
     except FlightError as exc:
         print(f"moth fly: {exc}; saving the flight so far", file=sys.stderr)
         flight, status = exc.flight, 1
     save_flight(flight, out)
     from moth.units import duration_warnings  # after the flight: bad input stays one error line
 
-    for msg in duration_warnings(args.duration, args.horizon, args.execute):
+    for msg in duration_warnings(args.duration, s.horizon, s.execute):
         print(f"moth fly: warning: {msg}", file=sys.stderr)
     summary = flight.summary()
     if args.json:
@@ -89,7 +73,8 @@ def run(args) -> int:
         print(f"moth fly: wrote {out}", file=sys.stderr)
     else:
         print(f"{summary['group']} seed {summary['seed']}: {summary['replans']} re-plans in "
-              f"{summary['wall_time_s']:.1f} s, box {box.describe()}")
+              f"{summary['wall_time_s']:.1f} s, configuration {config.name}, "
+              f"box {config.control_box.describe()}")
         print(f"  tracking error    mean {summary['tracking_error_mean']:.4g}  "
               f"median {summary['tracking_error_median']:.4g} body lengths")
         print(f"  cost of transport mean {summary['cost_of_transport_mean']:.4g}  "

@@ -1,38 +1,44 @@
-"""Fly the paper's study: every group × run index, one NetCDF result file per flight.
+"""Fly a study: every cell × run of a design, one NetCDF result file per flight.
 
-Writes DIR/flights/<group>/run-<NNN>.nc and DIR/manifest.json. Flight seeds
-come from one study seed by group and run index, so any flight or subset
-reproduces bit for bit whatever the worker count or order. Running the same
-command again resumes: finished flights are kept, corrupt or truncated files
-are named and flown again. Paper scale: --runs 40 --duration 10 --samples 2500.
+Without ``--design`` the study is the paper's: the eight groups (or ``--groups``) of one
+configuration (``--config``, default ``paper-2022``, with the overrides of ``moth fly``).
+``--design FILE.toml`` flies any design: a configuration, runs, duration and crossed
+``[factors]`` over any configuration field and/or listed ``[[cells]]``
+(``moth.study.design``). Writes DIR/flights/<cell>/run-<NNN>.nc and DIR/manifest.json.
+Flight seeds come from the study seed, the cell's name and the run index, so any flight
+reproduces bit for bit whatever the worker count, the order or the other cells. Running
+the same command again resumes: finished flights are kept, corrupt or truncated files are
+named and flown again; a design that adds cells or levels flies only the new cells.
+Paper scale: --runs 40 --duration 10 --samples 2500.
 """
 
 from __future__ import annotations
 
-from moth.commands import add_box_arguments, box_from_arguments
+from moth.commands import add_configuration_arguments, design_from_arguments
 
 NAME = "sweep"
-HELP = "fly the study (groups x runs) into a folder of result files; resumable"
+HELP = "fly a study (cells x runs of a design) into a folder of result files; resumable"
 
 
 def add_arguments(parser) -> None:
     parser.add_argument("--out", required=True, metavar="DIR", help="study folder (created)")
-    parser.add_argument("--runs", type=int, default=40, help="flights per group (default 40)")
-    parser.add_argument("--duration", type=float, default=10.0,
-                        help="flight time [s] (default 10)")
-    parser.add_argument("--samples", type=int, default=2500,
-                        help="controls drawn per re-plan (default 2500)")
+    parser.add_argument("--design", default=None, metavar="FILE",
+                        help="a study design (TOML: configuration, runs, duration, [factors], "
+                             "[[cells]]); without it, the paper's eight groups")
+    parser.add_argument("--runs", type=int, default=None,
+                        help="flights per cell (default 40, or the design's)")
+    parser.add_argument("--duration", type=float, default=None,
+                        help="flight time [s] (default 10, or the design's)")
     parser.add_argument("--groups", default=None,
-                        help="comma-separated subset, e.g. fa-regular,ua-reduced (default all 8)")
+                        help="comma-separated subset of the paper's groups, e.g. "
+                             "fa-regular,ua-reduced (default all 8; not with --design)")
+    parser.add_argument("--seed", type=int, default=None, help="study seed (default 0)")
     parser.add_argument("--workers", type=int, default=None,
                         help="flights at a time (default: number of cores)")
     parser.add_argument("--dask", default=None, metavar="local|ADDRESS",
                         help="run on a dask LocalCluster ('local') or a scheduler "
                              "(tcp://host:8786) instead of a local process pool")
-    parser.add_argument("--seed", type=int, default=0, help="study seed (default 0)")
-    parser.add_argument("--screen-steps", type=int, default=None,
-                        help="screening steps per 20 ms horizon (default: the engine's)")
-    add_box_arguments(parser)
+    add_configuration_arguments(parser, groups=False)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -41,12 +47,11 @@ def run(args) -> int:
 
     from moth.study.sweep import run_sweep
 
-    res = run_sweep(args.out, runs=args.runs, duration=args.duration, samples=args.samples,
-                    groups=args.groups, workers=args.workers, dask=args.dask, seed=args.seed,
-                    screen_steps=args.screen_steps,
-                    box=box_from_arguments(args), progress=not args.no_progress,
-                    command=" ".join(["moth"] + sys.argv[1:]))
+    design = design_from_arguments(args)
+    res = run_sweep(args.out, design, workers=args.workers, dask=args.dask,
+                    progress=not args.no_progress, command=" ".join(["moth"] + sys.argv[1:]))
     print(f"{res.out}: {res.skipped + res.flown} of {res.total} flights present "
           f"({res.flown} flown now, {res.skipped} kept, {len(res.rerun)} re-flown after a bad "
-          f"file, {res.failed} failed) in {res.wall_time:.1f} s")
+          f"file, {res.failed} failed, {len(res.ignored)} other files ignored) in "
+          f"{res.wall_time:.1f} s")
     return 0

@@ -142,7 +142,7 @@ def analyse(df, alpha: float = 0.05) -> dict:
 def _spin_claim(sp, duration):
     from scipy import stats
 
-    from moth.study.sweep import PAPER_SCALE
+    from moth.study.design import PAPER_SCALE
 
     under = [g for g in ("ua-regular", "us-regular")]
     frac = {g: sp[g]["full_turn"] / sp[g]["n"] for g in sp}
@@ -300,7 +300,7 @@ def _scale(manifest: dict, df) -> dict:
     opt = manifest.get("options", {})
     runs = opt.get("runs")
     got = df.groupby("group", observed=False).size().to_dict() if len(df) else {}
-    from moth.study.sweep import PAPER_SCALE
+    from moth.study.design import PAPER_SCALE
 
     below = [f"{k} {opt.get(k)} < {v}" for k, v in PAPER_SCALE.items()
              if opt.get(k) is not None and opt.get(k) < v]
@@ -368,21 +368,14 @@ def _check_alpha(alpha, tracking_error_definition):
 
 
 def _load_study(d: pathlib.Path):
-    """(manifest, flight table) of a study folder; every file's seed checked against its place."""
-    from moth.flight import ResultFileError
-    from moth.study.sweep import flight_seed, read_manifest
+    """(manifest, flight table) of a study folder; every file checked to be its flight
+    (:func:`moth.study.records.check_flight`)."""
+    from moth.study.records import manifest_design, read_manifest
 
     manifest = read_manifest(d)
-    df = stats.flight_table(d)
+    df = stats.flight_table(d, manifest_design(manifest, d / "manifest.json"))
     if df.empty:
         raise ValueError(f"{d}: no result files under {d / 'flights'} yet")
-    seed = manifest.get("study", {}).get("seed")
-    if seed is not None:
-        for r in df.itertuples():
-            if str(flight_seed(seed, r.group, r.run)) != r.seed:
-                raise ResultFileError(f"result file {d / r.path} is not run {r.run} of {r.group} of this "
-                                      f"study (seed {r.seed}, expected "
-                                      f"{flight_seed(seed, r.group, r.run)}); move or remove it")
     return manifest, df
 
 

@@ -35,6 +35,7 @@ __all__ = [
     "mannwhitney",
     "open_study",
     "spin",
+    "study_design",
 ]
 
 #: Per-flight metric columns of :func:`flight_table` and what they are.
@@ -98,36 +99,52 @@ def flight_row(flight, run: int | None = None, path=None) -> dict:
             "path": None if path is None else str(path)}
 
 
-def _flight_files(study_dir):
-    """(group, run, path) of every result file of a study folder, sorted by path."""
+def study_design(study_dir):
+    """The design a study folder's manifest records (:func:`moth.study.records.manifest_design`)."""
+    from moth.study.records import manifest_design, read_manifest
+
+    d = pathlib.Path(study_dir)
+    return manifest_design(read_manifest(d), d / "manifest.json")
+
+
+def _flight_files(study_dir, design=None):
+    """(cell, run, path) of every flight file of the design present in a study folder.
+
+    Only the design's own names count (``flights/<cell>/run-<NNN>.nc`` for its cells and
+    runs; :func:`moth.study.records.stray_files` lists the others).
+    """
+    from moth.study.records import flight_path
+
     root = pathlib.Path(study_dir) / "flights"
     if not root.is_dir():
         raise FileNotFoundError(f"{root} does not exist: not a study folder (run `moth sweep`)")
-    for path in sorted(root.glob("*/run-*.nc")):
-        yield path.parent.name, int(path.stem.split("-")[1]), path
+    design = design or study_design(study_dir)
+    for cell in design.cells:
+        for run in range(design.runs):
+            path = flight_path(study_dir, cell.name, run)
+            if path.is_file():
+                yield cell, run, path
 
 
-def _load(path):
-    """The flight of a study's result file; refused if its group is not its folder's."""
-    from moth.flight import ResultFileError, load_flight
+def _load(path, cell, run, design):
+    """The flight of a study's result file, checked to be run ``run`` of ``cell``."""
+    from moth.study.records import load_checked
 
     try:
-        flight = load_flight(path)
+        return load_checked(path, cell, run, design)
     except ValueError as exc:
-        raise type(exc)(f"{exc}; run the same `moth sweep` again to fly it again") from None
-    if flight.params.group != path.parent.name:
-        raise ResultFileError(f"result file {path} records group {flight.params.group} but lies in "
-                              f"the folder of {path.parent.name}; move or remove it (it is not "
-                              "counted as a flight of either group)")
-    return flight
+        raise type(exc)(f"{exc}; move or remove it, or run the same `moth sweep` again to fly a "
+                        "corrupt one again") from None
 
 
-def flight_table(study_dir):
+def flight_table(study_dir, design=None):
     """Per-flight summaries of every result file of a study folder, as a pandas DataFrame.
 
-    Rows are sorted by group (in :data:`moth.model.GROUPS` order) and run. The
-    ``path`` column is relative to ``study_dir`` (``flights/<group>/run-<NNN>.nc``),
-    whatever the working directory.
+    Rows are sorted by cell (in the design's order) and run; the ``group`` column is the
+    cell's name (for the paper's design, its group). Only the design's own files count,
+    each checked to be its flight (:func:`moth.study.records.check_flight`). The ``path``
+    column is relative to ``study_dir`` (``flights/<cell>/run-<NNN>.nc``), whatever the
+    working directory.
 
     Raises
     ------
@@ -139,12 +156,17 @@ def flight_table(study_dir):
     """
     import pandas as pd
 
-    rows = [flight_row(_load(path), run=run, path=path.relative_to(study_dir).as_posix())
-            for _, run, path in _flight_files(study_dir)]
+    design = design or study_design(study_dir)
+    rows = []
+    for cell, run, path in _flight_files(study_dir, design):
+        row = flight_row(_load(path, cell, run, design), run=run,
+                         path=path.relative_to(study_dir).as_posix())
+        row["group"] = cell.name
+        rows.append(row)
     df = pd.DataFrame(rows, columns=COLUMNS)
     if df.empty:
         return df
-    df["group"] = pd.Categorical(df["group"], categories=list(GROUPS), ordered=True)
+    df["group"] = pd.Categorical(df["group"], categories=design.names, ordered=True)
     return df.sort_values(["group", "run"]).reset_index(drop=True)
 
 
@@ -196,11 +218,12 @@ def open_study(study_dir):
     import pandas as pd
     import xarray as xr
 
-    from moth.study.sweep import read_manifest
+    from moth.study.records import read_manifest
 
+    design = study_design(study_dir)
     by_group: dict = {}
-    for group, run, path in _flight_files(study_dir):
-        by_group.setdefault(group, []).append((run, _load(path).to_xarray()))
+    for cell, run, path in _flight_files(study_dir, design):
+        by_group.setdefault(cell.name, []).append((run, _load(path, cell, run, design).to_xarray()))
     if not by_group:
         raise ValueError(f"{pathlib.Path(study_dir) / 'flights'}: no result files "
                          "(run `moth sweep` first)")
@@ -214,7 +237,7 @@ def open_study(study_dir):
         for i, (run, ds) in enumerate(runs):
             extra = {k: np.asarray(ds.attrs.get(k, np.nan), dtype=dtypes[k]) for k in varying}
             runs[i] = (run, ds.assign(extra).drop_attrs(deep=False))
-    groups = [g for g in GROUPS if g in by_group] + sorted(set(by_group) - set(GROUPS))
+    groups = [g for g in design.names if g in by_group]
     groups = np.array(groups, dtype=object)
     per_group = [xr.concat([ds for _, ds in sorted(by_group[g], key=lambda r: r[0])],
                            dim=pd.Index([r for r, _ in sorted(by_group[g], key=lambda r: r[0])],

@@ -1,35 +1,32 @@
-"""The paper's simulation study: every group × run index, one result file per flight.
+"""Fly (or resume) a study: every cell × run of a design, one result file per flight.
 
-Layout of a study folder ``DIR``::
-
-    DIR/manifest.json                    command, options, versions, generated-code hash
-    DIR/flights/<group>/run-<NNN>.nc     one flight (moth.flight.save_flight), written atomically
-
-Seeding
--------
-Flight (group, run) is flown with the integer seed
-
-    ``SeedSequence(study_seed, spawn_key=(GROUPS.index(group), run)).generate_state(1, uint64)[0]``
-
-(:func:`flight_seed`), using the index in :data:`moth.model.GROUPS`, not in the
-selected subset. A flight therefore reproduces bit for bit whatever the groups,
-runs, worker count, backend or completion order; the flight engine itself is
-independent of the thread count.
+A study is a :class:`moth.study.design.Design`: cells, each a whole configuration,
+× runs of one duration, from one study seed (seeds: :mod:`moth.study.design`).
+The folder's layout and the manifest are :mod:`moth.study.records`.
 
 Resume
 ------
-Running the same study again skips every flight whose file loads and matches
-its group and seed. Files are written by the coordinating process only, each
-atomically (a temporary file, then a rename; :mod:`moth.io`), so a crash or
-``kill -9`` loses only the flights in progress; their leftover temporary files
-(:func:`moth.io.temporary_glob`) are removed. A file that is truncated, corrupt
-or belongs to another flight is reported by name and flown again. A resume is
-refused, naming the difference, if the manifest records other settings, and
-also, with or without a manifest, if a kept file records other controller
-settings or another control box (:func:`check_settings`): nothing flown under
-other settings is kept or overwritten. A flight that fails (every sample of a re-plan diverged,
-:class:`moth.controller.tracker.FlightError`) is saved with ``complete = False`` and
-counted; it is not retried.
+Running a study again flies only what is missing: every file that loads and is
+that flight (:func:`moth.study.records.check_flight`: configuration, seed and
+duration) is kept. A resume is refused, naming the cell and every difference,
+if a cell of the new design has the name of a recorded cell but another
+configuration, or if the duration or the study seed changed: nothing flown
+under other settings is kept, counted or overwritten. A design that adds cells
+or levels flies only the new cells; more runs fly only the new runs (the
+manifest keeps the largest number of runs asked for, and the cells of every
+design flown into the folder). Files are written by the coordinating process
+only, each atomically (a temporary file, then a rename; :mod:`moth.io`), so a
+crash or ``kill -9`` loses only the flights in progress; their leftover temporary
+files are removed. A file that is truncated or corrupt is reported by name and
+flown again; a file that is another flight is refused by name (move or remove
+it). Files with other names (``run-1.nc``, ``run-0001.nc``, other folders) are
+listed and ignored. A flight that fails (every sample of a re-plan diverged,
+:class:`moth.controller.tracker.FlightError`) is saved with ``complete = False``
+and counted; it is not retried. The selection's tiers change only the cost
+(docs/decisions.md §D13), so a resume with other tiers is allowed.
+
+Before anything is written (folder, lock, manifest), the design, the options
+and the backend (a Dask scheduler is connected to) are checked.
 
 Parallelism
 -----------
@@ -47,7 +44,6 @@ from __future__ import annotations
 
 import dataclasses
 import fcntl
-import json
 import os
 import pathlib
 import sys
@@ -56,48 +52,32 @@ import time
 import numpy as np
 
 from moth import __version__
-from moth.model import GROUPS
+from moth.study.design import Design, flight_seed
+from moth.study.records import (
+    FORMAT,
+    check_flight,
+    flight_path,
+    manifest_design,
+    read_manifest,
+    stray_files,
+    write_manifest,
+)
 
-__all__ = [
-    "PAPER_SCALE",
-    "STUDY_KEYS",
-    "SweepResult",
-    "Task",
-    "check_settings",
-    "flight_path",
-    "flight_seed",
-    "plan",
-    "read_manifest",
-    "run_sweep",
-]
+__all__ = ["SweepResult", "Task", "plan", "run_sweep"]
 
-#: The paper's scale (Fig. 3 caption, Methods).
-PAPER_SCALE = {"runs": 40, "duration": 10.0, "samples": 2500}
-#: Options that must not change between a study and its resumption (they change the flights).
-STUDY_KEYS = ("seed", "duration", "samples", "screen_steps", "horizon", "execute", "mid_steps",
-              "tol", "box", "generated_hash")
-_FORMAT = "moth-sweep/1"
-
-
-def flight_seed(study_seed: int, group: str, run: int) -> int:
-    """The integer seed of flight ``run`` of ``group`` (module docstring), in [0, 2⁶⁴)."""
-    ss = np.random.SeedSequence(int(study_seed), spawn_key=(GROUPS.index(group), int(run)))
-    return int(ss.generate_state(1, dtype=np.uint64)[0])
-
-
-def flight_path(out, group: str, run: int) -> pathlib.Path:
-    """``out/flights/<group>/run-<NNN>.nc``."""
-    return pathlib.Path(out) / "flights" / group / f"run-{int(run):03d}.nc"
+#: Most workers a sweep accepts.
+WORKERS_MAX = 1024
 
 
 @dataclasses.dataclass(frozen=True)
 class Task:
-    """One flight to fly: group, run index, its seed and the keyword arguments of ``fly``."""
+    """One flight to fly: cell, run index, its seed, its configuration and duration."""
 
-    group: str
+    cell: str
     run: int
     seed: int
-    fly_kwargs: tuple  # sorted (name, value) pairs, hashable and picklable
+    config: object
+    duration: float
 
 
 @dataclasses.dataclass
@@ -107,11 +87,12 @@ class SweepResult:
     Attributes
     ----------
     out : pathlib.Path
-    total : int — flights in the study (groups × runs).
+    total : int — flights of the design (cells × runs).
     skipped : int — finished flights found on disk and kept.
     flown : int — flights flown by this call.
-    failed : int — flights of the study (kept or flown) saved with complete = False.
-    rerun : list of str — result files that were corrupt, truncated or stale and were flown again.
+    failed : int — flights of the design (kept or flown) saved with complete = False.
+    rerun : list of str — result files that were corrupt or truncated and were flown again.
+    ignored : list of str — files under flights/ that are no flight of the design.
     wall_time : float [s]
     """
 
@@ -121,152 +102,23 @@ class SweepResult:
     flown: int
     failed: int
     rerun: list
+    ignored: list
     wall_time: float
 
 
-# -- input checks -------------------------------------------------------------
+def plan(design: Design, runs: int | None = None) -> list:
+    """The design's tasks, run-major (every cell's run 0 first, so a partial study stays
+    balanced), for runs 0 … ``runs`` − 1 (default ``design.runs``)."""
+    runs = design.runs if runs is None else runs
+    return [Task(c.name, r, flight_seed(design.seed, c.name, r), c.config, design.duration)
+            for r in range(runs) for c in design.cells]
 
-def _groups(groups) -> list:
-    if groups is None:
-        return list(GROUPS)
-    if isinstance(groups, str):
-        groups = [g.strip() for g in groups.split(",") if g.strip()]
-    groups = list(groups)
-    if not groups:
-        raise ValueError(f"groups: expected at least one of {', '.join(GROUPS)}")
-    for g in groups:
-        if g not in GROUPS:
-            raise ValueError(f"unknown group {g!r}; expected one of {', '.join(GROUPS)}")
-    return list(dict.fromkeys(groups))  # drop repeats, keep order
-
-
-#: Most flights per group, and most workers, a sweep accepts.
-RUNS_MAX, WORKERS_MAX = 100_000, 1024
-
-
-def _check_options(runs, duration, samples, workers, seed, screen_steps):
-    from moth import validate
-
-    runs = validate.integer("runs", runs, low=1, high=RUNS_MAX)
-    samples = validate.integer("samples", samples, low=1)
-    workers = validate.integer("workers", workers, low=1, high=WORKERS_MAX)
-    seed = validate.seed("seed", seed)
-    if screen_steps is not None:
-        screen_steps = validate.integer("screen_steps", screen_steps, low=1)
-    duration = validate.number("duration", duration, low=0, low_open=True, unit="seconds")
-    return runs, duration, samples, workers, seed, screen_steps
-
-
-def _prepare_out(out) -> pathlib.Path:
-    from moth import validate
-
-    out = validate.output_dir("out", out)
-    try:
-        (out / "flights").mkdir(parents=True, exist_ok=True)
-        probe = out / f".write-test-{os.getpid()}"
-        probe.write_bytes(b"")
-        probe.unlink()
-    except OSError as exc:
-        raise ValueError(f"output folder {out}: not writable ({exc.strerror or exc})") from None
-    return out
-
-
-# -- manifest -------------------------------------------------------------------
 
 def _versions() -> dict:
     import numba
 
     return {"moth": __version__, "numpy": np.__version__, "numba": numba.__version__,
             "python": sys.version.split()[0]}
-
-
-def read_manifest(out) -> dict:
-    """The study's manifest.json (FileNotFoundError or ValueError naming the file)."""
-    path = pathlib.Path(out) / "manifest.json"
-    if not path.exists():
-        raise FileNotFoundError(f"{path} does not exist: not a study folder (run `moth sweep` first)")
-    try:
-        m = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise ValueError(f"{path}: unreadable manifest ({exc})") from None
-    if not isinstance(m, dict) or m.get("format") != _FORMAT:
-        raise ValueError(f"{path}: not a moth sweep manifest")
-    return m
-
-
-def _write_manifest(out: pathlib.Path, manifest: dict) -> None:
-    from moth.io import atomic_write
-
-    text = json.dumps(manifest, indent=2, sort_keys=True) + "\n"
-    atomic_write(out / "manifest.json", lambda tmp: tmp.write_text(text))
-
-
-def _check_resume(out, study: dict) -> dict | None:
-    path = out / "manifest.json"
-    if not path.exists():
-        return None
-    old = read_manifest(out)
-    diffs = [_difference(k, old.get("study", {}).get(k), study[k]) for k in STUDY_KEYS
-             if old.get("study", {}).get(k) != study[k]]
-    if diffs:
-        raise ValueError(f"{path} records a study with other settings ({'; '.join(diffs)}); "
-                         "use the same options to resume, or another output folder")
-    return old
-
-
-def _difference(key, there, now) -> str:
-    """``key: <there> there, <now> now``; control boxes by name and bounds."""
-    if key == "box":
-        from moth.controller.boxes import control_box
-
-        def show(b):
-            return "not recorded" if b is None else control_box(b).describe()
-        return f"box: {show(there)} there, {show(now)} now"
-    return f"{key}: {there!r} there, {now!r} now"
-
-
-def check_settings(recorded: dict, fly_kwargs: dict) -> list:
-    """Differences between a result file's recorded settings and the study's ``fly`` options.
-
-    Parameters
-    ----------
-    recorded : dict
-        ``Flight.settings`` as read from the file.
-    fly_kwargs : dict
-        The options the sweep passes to :func:`moth.controller.tracker.fly` (``box`` a ControlBox);
-        an option that is None (left to ``fly``'s default) is not compared.
-
-    Returns
-    -------
-    list of str
-        One ``key: <file> there, <study> now`` per difference; empty if they agree.
-    """
-    from moth.controller.boxes import control_box
-
-    diffs = []
-    for key, want in sorted(fly_kwargs.items()):
-        if want is None:
-            continue
-        got = recorded.get(key)
-        if key == "box":
-            try:
-                same = got is not None and control_box(got).bounds() == want.bounds()
-            except ValueError:
-                same = False
-            if not same:
-                diffs.append(_difference("box", got, want.as_dict()))
-            continue
-        if got != want:
-            diffs.append(f"{key}: {got!r} there, {want!r} now")
-    return diffs
-
-
-# -- flying -------------------------------------------------------------------
-
-def plan(groups, runs: int, seed: int, fly_kwargs: dict) -> list:
-    """The study's tasks, run-major (all groups' run 0 first, so a partial study stays balanced)."""
-    kw = tuple(sorted(fly_kwargs.items()))
-    return [Task(g, r, flight_seed(seed, g, r), kw) for r in range(runs) for g in groups]
 
 
 def _init_worker(parent_pid: int | None = None) -> None:
@@ -292,29 +144,51 @@ def fly_task(task: Task, single_thread: bool = True):
     """Fly one task; returns (task, flight, generated hash). A FlightError gives its partial flight."""
     from moth.controller.tracker import FlightError, fly
     from moth.generated import SOURCE_HASH
-    from moth.model import params
 
     if single_thread:
         _init_worker()
-    treatment, abdomen = task.group.split("-")
     try:
-        flight = fly(params(treatment, abdomen), seed=task.seed, **dict(task.fly_kwargs))
+        flight = fly(task.config, duration=task.duration, seed=task.seed)
     except FlightError as exc:
         flight = exc.flight
     return task, flight, SOURCE_HASH
 
 
-def _existing(out, tasks, fly_kwargs, log):
-    """Split tasks into done (file loads and matches) and todo; report bad files by name.
+def _merge(old: Design | None, new: Design, path) -> Design:
+    """The design the folder holds after this sweep: refuses a changed cell, duration or seed."""
+    if old is None:
+        return new
+    problems = []
+    if old.duration != new.duration:
+        problems.append(f"duration: {old.duration!r} s there, {new.duration!r} s now")
+    if old.seed != new.seed:
+        problems.append(f"seed: {old.seed} there, {new.seed} now")
+    recorded = {c.name: c for c in old.cells}
+    for c in new.cells:
+        if c.name in recorded:
+            diffs = c.config.differences(recorded[c.name].config, "now", "there")
+            if diffs:
+                problems.append(f"cell {c.name}: " + "; ".join(diffs[:6]))
+    if problems:
+        raise ValueError(f"{path} records a study with other settings ({'; '.join(problems)}); "
+                         "use the same design to resume (new cells and more runs are fine), or "
+                         "another output folder")
+    names = {c.name for c in new.cells}
+    cells = new.cells + tuple(c for c in old.cells if c.name not in names)
+    return dataclasses.replace(new, cells=cells, runs=max(old.runs, new.runs))
 
-    Raises ValueError (naming the files) if a kept file records other settings.
+
+def _existing(out, tasks, design, log):
+    """Split tasks into done (a file that is that flight) and todo; report bad files by name.
+
+    Raises ValueError (naming the files) if a file is another flight.
     """
     from moth.flight import ResultFileError, load_flight
     from moth.io import remove_temporaries
 
     done, todo, rerun, failed, other = [], [], [], 0, []
     for t in tasks:
-        path = flight_path(out, t.group, t.run)
+        path = flight_path(out, t.cell, t.run)
         remove_temporaries(path)  # left by a killed sweep: never a result
         if not path.exists():
             todo.append(t)
@@ -326,23 +200,17 @@ def _existing(out, tasks, fly_kwargs, log):
             rerun.append(str(path))
             todo.append(t)
             continue
-        if f.params.group != t.group or f.seed != t.seed:
-            log(f"moth sweep: result file {path} belongs to another flight (group {f.params.group}, "
-                f"seed {f.seed}); flying it again")
-            rerun.append(str(path))
-            todo.append(t)
-            continue
-        diffs = check_settings(f.settings, fly_kwargs)
-        if diffs:
-            other.append(f"{path} ({'; '.join(diffs)})")
+        problems = check_flight(f, design.cell(t.cell), t.run, design)
+        if problems:
+            other.append(f"{path} ({'; '.join(problems[:3])})")
             continue
         done.append(t)
         failed += not f.complete
     if other:
         more = f"; and {len(other) - 3} more" if len(other) > 3 else ""
-        raise ValueError(f"{len(other)} result file(s) in {out} were flown with other settings: "
-                         f"{'; '.join(other[:3])}{more}. Use the same options to resume, or "
-                         "another output folder (nothing was changed)")
+        raise ValueError(f"{len(other)} result file(s) in {out} are other flights: "
+                         f"{'; '.join(other[:3])}{more}. Move or remove them, or use another "
+                         "output folder (nothing was changed)")
     return done, todo, rerun, failed
 
 
@@ -424,43 +292,58 @@ def _acquire_lock(path: pathlib.Path, out):
         lock.close()
 
 
-def run_sweep(out, runs: int = 40, duration: float = 10.0, samples: int = 2500, groups=None,
-              workers: int | None = None, dask: str | None = None, seed: int = 0,
-              screen_steps: int | None = None, horizon: float = 0.02, execute: float = 0.25,
-              mid_steps: int | None = None, tol: float | None = None, box=None,
-              progress: bool = True,
-              command: str | None = None, log=None) -> SweepResult:
-    """Fly (or resume) the study into ``out``.
+def _check_backend(workers, dask):
+    from moth import validate
+
+    workers = validate.integer("workers", workers, low=1, high=WORKERS_MAX)
+    if dask is not None and not (dask == "local" or "://" in str(dask)):
+        raise ValueError(f"dask: expected 'local' or a scheduler address like tcp://host:8786, "
+                         f"got {dask!r}")
+    return workers
+
+
+def _prepare_out(out) -> pathlib.Path:
+    from moth import validate
+
+    out = validate.output_dir("out", out)
+    try:
+        (out / "flights").mkdir(parents=True, exist_ok=True)
+        probe = out / f".write-test-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise ValueError(f"output folder {out}: not writable ({exc.strerror or exc})") from None
+    return out
+
+
+def _validate_flights(design: Design) -> None:
+    """Every cell's flight options, before any flight starts (one line naming the cell)."""
+    from moth import validate
+
+    for c in design.cells:
+        s = c.config.controller
+        try:
+            validate.flight_arguments(c.config.model, design.duration, s.samples, s.horizon,
+                                      s.execute, 0, None, None, c.config.initial_state)
+        except ValueError as exc:
+            raise ValueError(f"cell {c.name}: {exc}") from None
+
+
+def run_sweep(out, design: Design, workers: int | None = None, dask: str | None = None,
+              progress: bool = True, command: str | None = None, log=None) -> SweepResult:
+    """Fly (or resume) ``design`` into ``out``.
 
     Parameters
     ----------
     out : path
         Study folder (created).
-    runs : int
-        Flights per group, ≥ 1 (paper: 40).
-    duration : float
-        Flight time [s] (paper: 10).
-    samples : int
-        Controls drawn per re-plan (paper: 2500).
-    groups : str or sequence of str, optional
-        Subset of :data:`moth.model.GROUPS` (comma-separated or a list); default all eight.
+    design : moth.study.design.Design
+        Cells × runs (:func:`moth.study.design.design`, :func:`~moth.study.design.paper_design`,
+        :func:`~moth.study.design.read_design`).
     workers : int, optional
         Flights at a time; default the number of cores.
     dask : {None, "local"} or str
         None: local process pool; "local": a dask LocalCluster; else a scheduler address.
-    seed : int
-        Study seed, ≥ 0; flight seeds come from it (:func:`flight_seed`).
-    screen_steps, mid_steps : int, optional
-        Steps per horizon of the selection's tiers; default
-        :data:`moth.controller.selection.SCREEN_STEPS` and :data:`moth.controller.selection.MID_STEPS`.
-    tol : float, optional
-        Tolerance of the accurate setting; default :data:`moth.engine.integrate.ACCURATE_TOL`.
-    horizon, execute
-        Passed to :func:`moth.controller.tracker.fly`.
-    box : str or moth.controller.boxes.ControlBox, optional
-        Control box: a preset name (``"paper-text"``, the default, or ``"authors-code"``)
-        or a box (:func:`moth.controller.boxes.control_box`); recorded in the manifest and in every
-        result file, and part of the study's settings (docs/decisions.md §D7).
     progress : bool
         Show progress on stderr (flights done / total, with ETA): a tqdm bar on a
         terminal, plain lines otherwise (:func:`moth.progress.progress`).
@@ -476,112 +359,104 @@ def run_sweep(out, runs: int = 40, duration: float = 10.0, samples: int = 2500, 
     Raises
     ------
     ValueError
-        Unknown group, runs ≤ 0, a bad option or box, an unwritable output folder, a study
-        in ``out`` with other settings (in its manifest or in a result file), another
-        sweep running in ``out``.
+        A bad option, an unwritable output folder, a study in ``out`` with another
+        configuration for a cell, another duration or seed, a file that is another flight,
+        another sweep running in ``out``.
     """
-    from moth.controller.boxes import control_box
-    from moth.controller.selection import MID_STEPS, SCREEN_STEPS
-    from moth.engine.integrate import ACCURATE_TOL
     from moth.generated import SOURCE_HASH
 
     t0 = time.perf_counter()
-    box = control_box(box)
     log = log or (lambda msg: print(msg, file=sys.stderr))
-    groups = _groups(groups)
-    if workers is None:
-        workers = os.cpu_count() or 1
-    runs, duration, samples, workers, seed, screen_steps = _check_options(
-        runs, duration, samples, workers, seed, SCREEN_STEPS if screen_steps is None else screen_steps)
-    if dask is not None and not (dask == "local" or "://" in str(dask)):
-        raise ValueError(f"dask: expected 'local' or a scheduler address like tcp://host:8786, "
-                         f"got {dask!r}")
-    from moth import validate
-
-    mid_steps = MID_STEPS if mid_steps is None else validate.integer("mid_steps", mid_steps, low=1)
-    tol = ACCURATE_TOL if tol is None else validate.number("tol", tol, low=0, high=1,
-                                                             low_open=True, high_open=True)
-    from moth.model import params
-
-    for g in groups:  # every flight's options, before any flight starts
-        validate.flight_arguments(params(*g.split("-")), duration, samples, horizon, execute, 0,
-                                  None, screen_steps)
-    out = _prepare_out(out)
-    lock = _acquire_lock(out / ".sweep.lock", out)
-    try:
-        return _sweep(out, groups, runs, duration, samples, workers, dask, seed, screen_steps,
-                      horizon, execute, mid_steps, tol, box, progress, command, log, t0,
-                      SOURCE_HASH)
-    finally:
-        # Unlinked while still locked: a sweep that opened this file meanwhile finds it
-        # unlinked once it gets the lock and retries on a fresh one (_acquire_lock).
-        (out / ".sweep.lock").unlink(missing_ok=True)
-        fcntl.flock(lock, fcntl.LOCK_UN)
-        lock.close()
+    if not isinstance(design, Design):
+        raise ValueError("design: expected a moth.study.design.Design (design(), paper_design() "
+                         "or read_design())")
+    workers = _check_backend(os.cpu_count() or 1 if workers is None else workers, dask)
+    _validate_flights(design)
+    old_path = pathlib.Path(out) / "manifest.json"
+    if old_path.is_file():  # refuse a changed study before touching anything
+        _merge(manifest_design(read_manifest(out), old_path), design, old_path)
+    with _executor(workers, dask) as backend:  # connected before anything is written
+        out = _prepare_out(out)
+        lock = _acquire_lock(out / ".sweep.lock", out)
+        try:
+            return _sweep(out, design, workers, dask, backend, progress, command, log, t0,
+                          SOURCE_HASH)
+        finally:
+            # Unlinked while still locked: a sweep that opened this file meanwhile finds it
+            # unlinked once it gets the lock and retries on a fresh one (_acquire_lock).
+            (out / ".sweep.lock").unlink(missing_ok=True)
+            fcntl.flock(lock, fcntl.LOCK_UN)
+            lock.close()
 
 
-def _sweep(out, groups, runs, duration, samples, workers, dask, seed, screen_steps, horizon,
-           execute, mid_steps, tol, box, progress, command, log, t0, source_hash):
-    fly_kwargs = {"duration": duration, "samples": samples, "horizon": float(horizon),
-                  "execute": float(execute), "screen_steps": screen_steps, "mid_steps": mid_steps,
-                  "tol": tol, "box": box}
-    study = {"seed": seed, **{k: fly_kwargs[k] for k in STUDY_KEYS if k in fly_kwargs},
-             "box": box.as_dict(), "generated_hash": source_hash}
+def _sweep(out, design, workers, dask, backend, progress, command, log, t0, source_hash):
     from moth.io import remove_temporaries
 
     remove_temporaries(out / "manifest.json")
-    old = _check_resume(out, study)
-    tasks = plan(groups, runs, seed, fly_kwargs)
-    done, todo, rerun, failed = _existing(out, tasks, fly_kwargs, log)
+    old = read_manifest(out) if (out / "manifest.json").exists() else None
+    folder = _merge(manifest_design(old, out / "manifest.json") if old else None, design,
+                    out / "manifest.json")
+    tasks = plan(design)
+    done, todo, rerun, failed = _existing(out, tasks, folder, log)
+    ignored = [str(p) for p in stray_files(out, folder)]
+    for p in ignored:
+        log(f"moth sweep: {p} is no flight of this study (not counted, not touched)")
+    old_hash = (old or {}).get("generated_hash")
+    if old_hash and old_hash != source_hash:
+        log(f"moth sweep: the folder's flights were made by generated code {old_hash[:12]}…, this "
+            f"moth has {source_hash[:12]}…; kept flights are checked by configuration and seed")
     manifest = {
-        "format": _FORMAT,
+        "format": FORMAT,
         "command": command if command is not None else " ".join(["moth"] + sys.argv[1:]),
-        "options": {"runs": runs, "groups": groups, "workers": workers, "dask": dask,
-                    **fly_kwargs, "box": box.as_dict(), "seed": seed},
-        "study": study,
+        "design": folder.as_dict(),
+        "options": {"workers": workers, "dask": dask},
         "versions": _versions(),
         "generated_hash": source_hash,
-        "layout": "flights/<group>/run-<NNN>.nc",
-        "seeding": "SeedSequence(seed, spawn_key=(moth.model.GROUPS.index(group), run))"
-                   ".generate_state(1, uint64)[0]",
+        "layout": "flights/<cell>/run-<NNN>.nc",
+        "seeding": "moth.study.design.flight_seed: SeedSequence(seed, spawn_key=(cell_key(cell), "
+                   "run)).generate_state(1, uint64)[0]; cell_key = the GROUPS index of a paper "
+                   "group, else the first 8 bytes of sha256(cell name), big-endian",
         "created": (old or {}).get("created", time.strftime("%Y-%m-%dT%H:%M:%S%z")),
         "history": (old or {}).get("history", []),
         "status": "running",
     }
-    _write_manifest(out, manifest)
+    write_manifest(out, manifest)
 
     from moth.flight import save_flight
     from moth.progress import progress as make_progress
 
+    submit, as_completed = backend
     bar = make_progress(len(tasks), "sweep", unit="flight", initial=len(done), enabled=progress)
     flown = 0
     try:
         if todo:
-            with _executor(workers, dask) as (submit, as_completed):
-                futures = [submit(t) for t in todo]
-                for fut in as_completed(futures):
-                    task, flight, worker_hash = fut.result()
-                    if worker_hash != source_hash:
-                        raise ValueError(f"worker generated-code hash {worker_hash[:12]}… differs "
-                                         f"from this process's {source_hash[:12]}…: install the "
-                                         "same moth on every worker")
-                    save_flight(flight, flight_path(out, task.group, task.run))
-                    flown += 1
-                    failed += not flight.complete
-                    if not flight.complete:
-                        log(f"moth sweep: {task.group} run {task.run} failed (all samples diverged "
-                            f"at t = {flight.times[-1]:.3f} s); saved with complete = False")
-                    bar.update(1)
+            futures = [submit(t) for t in todo]
+            for fut in as_completed(futures):
+                task, flight, worker_hash = fut.result()
+                if worker_hash != source_hash:
+                    raise ValueError(f"worker generated-code hash {worker_hash[:12]}… differs "
+                                     f"from this process's {source_hash[:12]}…: install the "
+                                     "same moth on every worker")
+                save_flight(flight, flight_path(out, task.cell, task.run))
+                flown += 1
+                failed += not flight.complete
+                if not flight.complete:
+                    log(f"moth sweep: {task.cell} run {task.run} failed (all samples diverged "
+                        f"at t = {flight.times[-1]:.3f} s); saved with complete = False")
+                bar.update(1)
     finally:
         bar.close()
         wall = time.perf_counter() - t0
         manifest["history"].append({"command": manifest["command"],
                                     "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
                                     "flown": flown, "skipped": len(done), "rerun": rerun,
+                                    "workers": workers, "generated_hash": source_hash,
                                     "wall_time_s": round(wall, 3)})
         manifest["status"] = "complete" if flown == len(todo) else "interrupted"
         manifest["total"] = len(tasks)
         manifest["failed"] = failed
-        _write_manifest(out, manifest)
+        write_manifest(out, manifest)
     return SweepResult(out=out, total=len(tasks), skipped=len(done), flown=flown, failed=failed,
-                       rerun=rerun, wall_time=time.perf_counter() - t0)
+                       rerun=rerun, ignored=ignored, wall_time=time.perf_counter() - t0)
+
+

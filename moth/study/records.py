@@ -1,0 +1,177 @@
+"""A study folder's records: the manifest, the flight files' places, and the one check of a file.
+
+Layout of a study folder ``DIR``::
+
+    DIR/manifest.json                   the design (every cell's whole configuration), command,
+                                        versions, history; format "moth-sweep/2"
+    DIR/flights/<cell>/run-<NNN>.nc     one flight (moth.flight.save_flight), written atomically
+    DIR/flights.csv, report.md, ...     the report (moth.study.report), when written
+
+:func:`check_flight` is the one comparison of a flight file with the study: the sweep
+(resuming) and the report (counting) both use it, so a file that one keeps the other
+counts, and a file that one refuses the other does not.
+"""
+
+from __future__ import annotations
+
+import json
+import pathlib
+import re
+
+from moth.flight import ResultFileError
+from moth.study.design import Cell, Design, flight_seed
+
+__all__ = ["FORMAT", "check_flight", "flight_path", "load_checked", "manifest_design",
+           "read_manifest", "stray_files", "write_manifest"]
+
+FORMAT = "moth-sweep/2"
+_FORMATS = ("moth-sweep/1", FORMAT)
+_RUN = re.compile(r"run-(\d{3,})\.nc")
+
+
+def flight_path(out, cell: str, run: int) -> pathlib.Path:
+    """``out/flights/<cell>/run-<NNN>.nc`` (at least three digits)."""
+    return pathlib.Path(out) / "flights" / cell / f"run-{int(run):03d}.nc"
+
+
+def read_manifest(out) -> dict:
+    """The study's manifest.json (FileNotFoundError or ValueError naming the file and field)."""
+    path = pathlib.Path(out) / "manifest.json"
+    if not path.exists():
+        raise FileNotFoundError(f"{path} does not exist: not a study folder (run `moth sweep` first)")
+    if not path.is_file():
+        raise ValueError(f"{path}: not a regular file; expected a moth sweep manifest")
+    try:
+        m = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path}: unreadable manifest ({exc})") from None
+    if not isinstance(m, dict) or m.get("format") not in _FORMATS:
+        raise ValueError(f"{path}: not a moth sweep manifest (expected format {FORMAT})")
+    if m["format"] == FORMAT:
+        for key, kind in (("design", dict), ("history", list)):
+            if not isinstance(m.get(key), kind):
+                raise ValueError(f"{path}: field {key!r}: expected a {kind.__name__}, got "
+                                 f"{type(m.get(key)).__name__}")
+    return m
+
+
+def write_manifest(out, manifest: dict) -> None:
+    from moth.io import atomic_write
+
+    text = json.dumps(manifest, indent=2, sort_keys=True) + "\n"
+    atomic_write(pathlib.Path(out) / "manifest.json", lambda tmp: tmp.write_text(text))
+
+
+def manifest_design(manifest: dict, where="manifest.json") -> Design | None:
+    """The :class:`Design` a manifest records.
+
+    A first-format manifest (``moth-sweep/1``, before configurations) recorded the paper's
+    groups and the controller's options; its design is those groups of ``paper-2022`` with
+    that box and those options.
+
+    Raises
+    ------
+    ValueError
+        A field of the wrong type or a configuration that does not validate (named).
+    """
+    from moth.configuration import from_dict
+
+    if manifest.get("format") != FORMAT:
+        return _first_format_design(manifest, where)
+
+    d = manifest["design"]
+    try:
+        cells = []
+        for i, c in enumerate(d["cells"]):
+            fields = c.get("fields", {})
+            if not isinstance(fields, dict):
+                raise ValueError(f"design.cells[{i}].fields: expected a table")
+            cells.append(Cell(name=str(c["name"]), fields=tuple(fields.items()),
+                              config=from_dict(c["configuration"], f"design.cells[{i}]")))
+        return Design(base=from_dict(d["base"], "design.base"), cells=tuple(cells),
+                      runs=int(d["runs"]), duration=float(d["duration"]), seed=int(d["seed"]),
+                      factors=tuple((k, tuple(v)) for k, v in d.get("factors", {}).items()))
+    except (KeyError, TypeError, AttributeError) as exc:
+        raise ValueError(f"{where}: field design: missing or of the wrong type ({exc!r})") from None
+    except ValueError as exc:
+        raise ValueError(f"{where}: {exc}") from None
+
+
+def _first_format_design(manifest: dict, where) -> Design:
+    from moth.configuration import configuration
+    from moth.study.design import paper_design
+
+    try:
+        o = manifest["options"]
+        s = manifest.get("study", {})
+        box = s.get("box", o.get("box"))
+        fields = {k: o[k] for k in ("samples", "horizon", "execute", "tol") if o.get(k) is not None}
+        for k in ("screen_steps", "mid_steps"):
+            if o.get(k) is not None:
+                fields[k] = max(int(o[k]), 0)
+        base = configuration("paper-2022", box=box, **fields)
+        return paper_design(base, runs=int(o["runs"]), duration=float(o["duration"]),
+                            seed=int(o.get("seed", 0)), groups=list(o["groups"]))
+    except (KeyError, TypeError, AttributeError) as exc:
+        raise ValueError(f"{where}: field options: missing or of the wrong type ({exc!r})") from None
+    except ValueError as exc:
+        raise ValueError(f"{where}: {exc}") from None
+
+
+def check_flight(flight, cell: Cell, run: int, design: Design) -> list:
+    """Every way a flight differs from run ``run`` of ``cell`` of ``design``; empty if it is that
+    flight: its configuration (:meth:`~moth.configuration.Configuration.identity`), its seed
+    (:func:`~moth.study.design.flight_seed`) and its duration."""
+    problems = []
+    want = flight_seed(design.seed, cell.name, run)
+    if int(flight.seed) != want:
+        problems.append(f"seed {flight.seed}, expected {want} (run {run} of {cell.name})")
+    duration = flight.settings.get("duration")
+    if duration is None or float(duration) != float(design.duration):
+        problems.append(f"duration {duration!r} s, expected {design.duration!r} s")
+    problems += flight.config.differences(cell.config, "in the file", "in the study")
+    return problems
+
+
+def load_checked(path, cell: Cell, run: int, design: Design):
+    """The flight in ``path`` if it is run ``run`` of ``cell`` (:func:`check_flight`).
+
+    Raises
+    ------
+    moth.flight.ResultFileError
+        Unreadable, or another flight (the message names the file and every difference).
+    """
+    from moth.flight import load_flight
+
+    flight = load_flight(path)
+    problems = check_flight(flight, cell, run, design)
+    if problems:
+        more = f"; and {len(problems) - 4} more" if len(problems) > 4 else ""
+        raise ResultFileError(f"result file {path} is not run {run} of cell {cell.name} of this "
+                              f"study: {'; '.join(problems[:4])}{more}")
+    return flight
+
+
+def stray_files(out, design: Design) -> list:
+    """Files under ``out/flights`` that are no flight of the design (other names, other cells,
+    runs beyond ``design.runs``), as paths; they are never counted or overwritten."""
+    root = pathlib.Path(out) / "flights"
+    if not root.is_dir():
+        return []
+    cells = set(design.names)
+    out_list = []
+    for path in sorted(root.rglob("*")):
+        if path.is_dir() and path.parent == root and path.name in cells:
+            continue
+        if path.is_dir():
+            out_list.append(path)
+            continue
+        if path.name.startswith("."):  # temporaries of the atomic writer
+            continue
+        m = _RUN.fullmatch(path.name)
+        ok = (path.parent.parent == root and path.parent.name in cells and m is not None
+              and path == flight_path(out, path.parent.name, int(m.group(1)))
+              and int(m.group(1)) < design.runs)
+        if not ok:
+            out_list.append(path)
+    return out_list
