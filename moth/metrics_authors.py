@@ -61,7 +61,7 @@ SOURCE = {
 DEFINITIONS = {
     "ndTE": "tracking error at the re-plan instants after the start, sqrt((x - x_g)^2 + "
             "(y - y_g)^2) over 2 (a1 + a2) + L_pet; nanmean per flight "
-            "(work_12h_compSize_vert.m:973, :1168; curateTheData_12h_fa_LSF_1.m:716-734)",
+            "(work_12h_compSize_vert.m:973, :1168; curateTheData_12h_fa_LSF_1.m:717-734)",
     "cost": "per segment between re-plan instants, work / ((m1/2) g |dr|); nanmean over the "
             "segments (work_12h_compSize_vert.m:851-855, :1167)",
     "work": "per segment |tau_wing dtheta| + |tau_abdo dbeta| + F |dr| (fa); nanmean over the "
@@ -204,7 +204,7 @@ def authors_body_length(a1: float, a2: float, petiole_fraction: float = 0.0) -> 
 
 
 def tracking_error_instants(states, goal_xy, body_length: float) -> np.ndarray:
-    """Tracking error at each instant over the body length (curateTheData_12h_fa_LSF_1.m:716-734,
+    """Tracking error at each instant over the body length (curateTheData_12h_fa_LSF_1.m:717-734,
     work_12h_compSize_vert.m:973).
 
     Parameters

@@ -29,6 +29,10 @@ def test_wheel_has_only_the_moth_package(tmp_path):
               if "__pycache__" not in p.parts}
     missing = source - set(names)
     assert not missing, f"modules left out of the wheel (pyproject [tool.setuptools] packages): {sorted(missing)}"
+    # the authors' data travel with their provenance (pyproject [tool.setuptools.package-data])
+    data = {p.relative_to(ROOT).as_posix() for p in (ROOT / "moth" / "data").rglob("*")
+            if p.is_file()}
+    assert data and not data - set(names), sorted(data - set(names))
 
 
 def test_requires_python_allows_only_versions_with_tomllib():

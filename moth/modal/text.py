@@ -91,8 +91,8 @@ def format_notebook(rep: dict) -> str:
                                                     "eta", "rhoa", "g", "rhoh", "rhoabd",
                                                     "Cdh", "Cda"))
     lines = [
-        f"Modal analysis, recipe notebook-2022: {src['path']} of {src['repository']}@"
-        f"{src['commit'][:7]}, step by step (CGS; docs/decisions.md §D10)",
+        (f"Modal analysis, recipe notebook-2022: {src['path']} of {src['repository']}@"
+         f"{src['commit'][:7]}, step by step (CGS; docs/decisions.md §D10)"),
         "",
         f"  In[9]  parameter cell: {cell}; tho = pi/4, pho = 5 pi/4",
         (f"         m1 = {par['m1']:.6g} g, m2 = {par['m2']:.6g} g (rhoh, the head-thorax "
