@@ -38,6 +38,8 @@ import math
 
 import numpy as np
 
+from moth import validate
+
 __all__ = [
     "DEFINITIONS",
     "SOURCE",
@@ -84,21 +86,11 @@ def _array(name, value, shape_tail, ndim) -> np.ndarray:
 
 
 def _positive(name, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ValueError(f"{name}: expected a number, got {value!r}")
-    v = float(value)
-    if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"{name}: expected a positive finite number, got {value!r}")
-    return v
+    return validate.number(name, value, low=0.0, low_open=True)
 
 
 def _nonnegative(name, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ValueError(f"{name}: expected a number, got {value!r}")
-    v = float(value)
-    if not (math.isfinite(v) and v >= 0):
-        raise ValueError(f"{name}: expected a non-negative finite number, got {value!r}")
-    return v
+    return validate.number(name, value, low=0.0)
 
 
 def nanmean(values) -> float:

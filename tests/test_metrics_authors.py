@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -128,10 +129,10 @@ def test_the_goal_moves_with_the_instants():
     ({"goal_xy": np.full((4, 2), np.nan)}, "goal_xy: expected finite numbers"),
     ({"times": [0.0, 0.01, 0.01, 0.02]}, "times: expected strictly increasing instants"),
     ({"times": [0.0]}, "times: expected at least 2 instants"),
-    ({"m1": 0.0}, "m1: expected a positive finite number, got 0.0"),
-    ({"g": "earth"}, "g: expected a number, got 'earth'"),
-    ({"petiole_fraction": -0.2}, "petiole_fraction: expected a non-negative finite number"),
-    ({"a2": math.nan}, "a2: expected a positive finite number, got nan"),
+    ({"m1": 0.0}, "m1: expected a number in (0, inf), got 0.0"),
+    ({"g": "earth"}, "g: expected a number in (0, inf), got 'earth'"),
+    ({"petiole_fraction": -0.2}, "petiole_fraction: expected a number in [0, inf), got -0.2"),
+    ({"a2": math.nan}, "a2: expected a number in (0, inf), got nan"),
     ({"controls": [["a"] * 4] * 3}, "controls: expected an array of numbers"),
 ])
 def test_bad_inputs_name_the_field(kwargs, message):
@@ -142,6 +143,6 @@ def test_bad_inputs_name_the_field(kwargs, message):
         (args if k in args else extra)[k] = v
     if "times" in kwargs and len(kwargs["times"]) == 1:
         args.update(states=states[:1], goal_xy=goal[:1], controls=controls[:0])
-    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
+    with pytest.raises(ValueError, match=re.escape(message)):
         ma.flight_metrics(args["times"], args["states"], args["controls"], args["goal_xy"],
                           **extra)
