@@ -107,9 +107,9 @@ def test_walk_starts_at_the_project_recipe_and_ends_at_the_notebook(rep):
     for name in ("M", "C", "K"):
         ours = np.asarray(first[name])
         ref = getattr(lm, name)
-        np.testing.assert_allclose(ours, ref, rtol=1e-10, atol=1e-9 * np.abs(ref).max())
+        np.testing.assert_allclose(ours, ref, rtol=1e-13, atol=1e-13 * np.abs(ref).max())
     assert first["frequency_hz"] == pytest.approx(modal.undamped_modes(lm).lowest_nonzero_hz,
-                                                  rel=1e-10)
+                                                  rel=1e-12)
     assert round(first["frequency_hz"], 3) == 2.682
     last = rows[-1]
     for name in ("M", "C", "K"):

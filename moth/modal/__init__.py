@@ -4,9 +4,11 @@
   damped modes, frequency response, sensitivity and the JSON-ready report
   (its public names are re-exported here: ``moth.modal.linear_model``, ...);
 - :mod:`moth.modal.text` — the readable text table of a report;
-- :mod:`moth.modal.figures` — mode shapes, pole map and Bode plot.
+- :mod:`moth.modal.figures` — mode shapes, pole map and Bode plot;
+- :mod:`moth.modal.notebook` — the authors' MultibodyModes.nb redone step by step
+  (``moth modes --recipe notebook-2022``) and the walk from this project's recipe to it.
 
-Imports go one way: ``text`` and ``figures`` use ``analysis``, never the reverse.
+Imports go one way: ``text``, ``figures`` and ``notebook`` use ``analysis``, never the reverse.
 """
 
 from moth.modal.analysis import *  # the analysis is the package's API
