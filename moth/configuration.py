@@ -379,7 +379,10 @@ def from_dict(d: dict, where: str = "configuration") -> Configuration:
                 pk[a] = _angle(f"params.{a}", pk[a])
         treatment = pk.pop("treatment", "fa")
         abdomen = pk.pop("abdomen", "regular")
-        p = params(treatment, abdomen, **pk)
+        try:
+            p = params(treatment, abdomen, **pk)
+        except ValueError as exc:
+            raise ValueError(f"params.{exc}") from None
         gk = dict(d.get("goal", {}))
         if "theta" in gk:
             gk["theta"] = _angle("goal.theta", gk["theta"])
@@ -432,9 +435,9 @@ def describe(c: Configuration) -> str:
         lines += [f"{k} = {v!r}" for k, v in table.items()]
     m = c.model
     lines += ["# the flight integrates:",
-              f"#   m1 {m.m1:.6g} g, m2 {m.m2:.6g} g, I1 {m.I1:.6g} g cm^2, I2 {m.I2:.6g} g cm^2, "
+              (f"#   m1 {m.m1:.6g} g, m2 {m.m2:.6g} g, I1 {m.I1:.6g} g cm^2, I2 {m.I2:.6g} g cm^2, "
               f"L1 {m.L1:.6g} cm, L2 {m.L2:.6g} cm, L3 {m.L3:.6g} cm, kappa {m.kappa:.6g}, "
-              f"eta {m.eta:.6g}",
+              f"eta {m.eta:.6g}"),
               f"#   box {c.control_box.describe()}",
               f"#   initial state {list(map(float, c.initial_state))}"]
     return "\n".join(lines)

@@ -77,6 +77,7 @@ def main(argv=None) -> int:
 
     import numba as nb
 
+    from moth.configuration import configuration
     from moth.controller.boxes import ControlBox
     from moth.controller.goal import goal_state
     from moth.controller.planner import draw_controls, loss, weight_vector
@@ -132,9 +133,9 @@ def main(argv=None) -> int:
 
     def flight_row(label, group, abdomen, box, target):
         pg = params(group, abdomen)
-        fly(pg, duration=0.01, samples=100, seed=1, box=box)  # warm
+        fly(configuration(params=pg, box=box, samples=100), duration=0.01, seed=1)  # warm
         t = time.perf_counter()
-        f = fly(pg, duration=10.0, samples=2500, seed=0, box=box)
+        f = fly(configuration(params=pg, box=box, samples=2500), duration=10.0, seed=0)
         wall = time.perf_counter() - t
         s = f.summary()
         rows.append((label, "", "", (f"{wall:.1f} s wall (target ≤ {target} s); "
@@ -148,9 +149,9 @@ def main(argv=None) -> int:
         for g in GROUPS:
             t, a = g.split("-")
             pg = params(t, a)
-            fly(pg, duration=0.01, samples=100, seed=1, box=boxes["authors-code"])
+            fly(configuration(params=pg, box=boxes["authors-code"], samples=100), duration=0.01, seed=1)
             t0 = time.perf_counter()
-            fly(pg, duration=args.probe_duration, samples=2500, seed=0, box=boxes["authors-code"])
+            fly(configuration(params=pg, box=boxes["authors-code"], samples=2500), duration=args.probe_duration, seed=0)
             cost[g] = time.perf_counter() - t0
         worst = max(cost, key=cost.get)
         rows.append((f"authors-code, {args.probe_duration} s probe flights", "", "",
@@ -180,7 +181,7 @@ def main(argv=None) -> int:
         for g in ("fs-reduced", "us-regular", "ua-reduced"):
             t, a = g.split("-")
             pg = params(t, a)
-            f = fly(pg, duration=0.1, samples=500, seed=11, box=box)
+            f = fly(configuration(params=pg, box=box, samples=500), duration=0.1, seed=11)
             for k in (5, 15):
                 uk = draw_controls(np.random.default_rng([99, k]), 2500, box, pg.wing_torque)
                 gk = goal_state(np.array([f.times[k] + 0.02]))[0]

@@ -77,9 +77,10 @@ HEADER = [("| group | re-plans | tracking error, mean [body lengths] | tracking 
 
 def flights(out: pathlib.Path, duration: float, samples: int) -> list[str]:
     """One flight per group: result file, Fig. A2 panels, and a table (printed as it goes)."""
+    from moth.configuration import configuration
     from moth.controller.tracker import fly
     from moth.flight import save_flight
-    from moth.model import GROUPS, params
+    from moth.model import GROUPS
     from moth.plots import flight_panels
 
     out.mkdir(parents=True, exist_ok=True)
@@ -87,7 +88,8 @@ def flights(out: pathlib.Path, duration: float, samples: int) -> list[str]:
     print("\n".join(rows), flush=True)
     for group in GROUPS:
         t, a = group.split("-")
-        f = fly(params(t, a), duration=duration, samples=samples, seed=0, progress=True)
+        f = fly(configuration("paper-2022", treatment=t, abdomen=a, samples=samples),
+                duration=duration, seed=0, progress=True)
         save_flight(f, out / f"{group}.nc")
         flight_panels(f, out / f"{group}.png")
         s = f.summary()

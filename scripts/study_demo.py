@@ -21,13 +21,14 @@ DEFAULTS = {"runs": 3, "duration": 1.0, "samples": 200, "workers": 2, "seed": 0}
 
 def run_demo(out, runs=3, duration=1.0, samples=200, workers=2, seed=0, progress=True) -> dict:
     """Run the small sweep and its report into ``out``; returns paths and timings [s]."""
+    from moth.study.design import paper_design
     from moth.study.report import write_report
     from moth.study.sweep import run_sweep
 
     out = pathlib.Path(out)
     t0 = time.perf_counter()
-    res = run_sweep(out, runs=runs, duration=duration, samples=samples, workers=workers,
-                    seed=seed, progress=progress,
+    plan = paper_design("paper-2022", runs=runs, duration=duration, seed=seed, samples=samples)
+    res = run_sweep(out, plan, workers=workers, progress=progress,
                     command=f"scripts/study_demo.py --out {out} (run_demo: runs={runs}, "
                             f"duration={duration}, samples={samples}, workers={workers})")
     t1 = time.perf_counter()

@@ -178,8 +178,23 @@ CASES = {
         ("groups unknown", ["--out", "{new}", "--groups", "fa-tiny"], "unknown group 'fa-tiny'"),
         ("dask", ["--out", "{new}", "--dask", "cluster"], "dask: expected 'local' or a scheduler address"),
         ("screen steps", ["--out", "{new}", "--screen-steps", "-1"], "controller.screen_steps: expected an integer in [0, 10000]"),
+        ("huge mid steps", ["--out", "{new}", "--mid-steps", "1000000000"], "controller.mid_steps: expected an integer in [0, 10000]"),
+        ("unknown config", ["--out", "{new}", "--config", "paper-1999"], "configuration: unknown name 'paper-1999'"),
+        ("design missing", ["--out", "{new}", "--design", "{missing}"], "design file {missing}: does not exist"),
+        ("design unknown factor", ["--out", "{new}", "--design", "{design_factor}"], "unknown configuration field 'kapa'"),
+        ("design no cells", ["--out", "{new}", "--design", "{design_empty}"], "factors.kappa: expected a non-empty list of levels"),
+        ("design wrong type", ["--out", "{new}", "--design", "{design_type}"], "cell fa-regular+kappa=soft: configuration: params.kappa: expected a number"),
+        ("design unknown key", ["--out", "{new}", "--design", "{design_key}"], "unknown key(s) ['factor']"),
+        ("design and groups", ["--out", "{new}", "--design", "{design_ok}", "--groups", "fa-regular"], "--groups: not with --design"),
         ("out a file", ["--out", "{text}"], "out: {text} is an existing file; expected a folder"),
         ("out under a file", ["--out", "{text}/study"], "out: {text}/study is under {text}, which is a file"),
+    ],
+    "configs": [
+        ("unknown name", ["--show", "paper-2023"], "configuration: unknown name 'paper-2023'"),
+        ("not TOML", ["--show", "{text}"], "configuration file {text}: not valid TOML"),
+        ("bad file", ["--show", "{bad_config}"], "unknown field(s) ['kapa'] in [params]"),
+        ("bad value", ["--show", "{bad_value}"], "params.kappa: expected a number"),
+        ("bad angle", ["--show", "{bad_angle}"], "goal.theta: expected an angle"),
     ],
     "report": [
         ("missing", [], "the following arguments are required: DIR"),
@@ -284,6 +299,16 @@ def files(tmp_path_factory):
             (root / name / clip).write_bytes(b"video")
         (root / name / "manifest.csv").write_text("file,treatment\n" + rows)
         f[name] = root / name
+    for name, text in (("bad_config", "[params]\nkapa = 1.0\n"),
+                       ("bad_value", "[params]\nkappa = 'stiff'\n"),
+                       ("bad_angle", "[goal]\ntheta = '45 degrees'\n"),
+                       ("design_factor", "runs = 1\n[factors]\nkapa = [1.0]\n"),
+                       ("design_empty", "runs = 1\n[factors]\nkappa = []\n"),
+                       ("design_type", "runs = 1\n[factors]\nkappa = ['soft']\n"),
+                       ("design_key", "runs = 1\n[factor]\nkappa = [1.0]\n"),
+                       ("design_ok", "runs = 1\n[factors]\nkappa = [2300.0]\n")):
+        (root / f"{name}.toml").write_text(text)
+        f[name] = root / f"{name}.toml"
     (root / "corrupt_study").mkdir()
     (root / "corrupt_study" / "manifest.json").write_text("{not json")
     f["corrupt_study"] = root / "corrupt_study"

@@ -200,16 +200,24 @@ def test_report_refuses_file_in_another_groups_folder(two_studies, tmp_path):
     a, _ = two_studies
     work = tmp_path / "s"
     shutil.copytree(a, work)
-    stray = records.flight_path(work, "ua-reduced", 5)
-    shutil.copy(records.flight_path(work, "fa-regular", 1), stray)
-    with pytest.raises(ValueError, match=f"{stray} records group fa-regular but lies in the "
-                                         "folder of ua-reduced"):
+    wrong = records.flight_path(work, "ua-reduced", 1)  # another cell's flight in its place
+    shutil.copy(records.flight_path(work, "fa-regular", 1), wrong)
+    with pytest.raises(ValueError, match=f"{wrong} is not run 1 of cell ua-reduced of this study: "
+                                         "seed"):
         report.write_report(work)
-    stray.unlink()
+    shutil.copy(records.flight_path(a, "ua-reduced", 1), wrong)
     misplaced = records.flight_path(work, "fa-regular", 1)  # run 0's file under run 1's name
     shutil.copy(records.flight_path(work, "fa-regular", 0), misplaced)
-    with pytest.raises(ValueError, match=f"{misplaced} is not run 1 of fa-regular"):
+    with pytest.raises(ValueError, match=f"{misplaced} is not run 1 of cell fa-regular"):
         report.write_report(work)
+    shutil.copy(records.flight_path(a, "fa-regular", 1), misplaced)
+    # Files under other names count for nothing: one flight is never counted twice.
+    for name in ("run-1.nc", "run-0001.nc", "run-abc.nc"):
+        shutil.copy(records.flight_path(a, "fa-regular", 1), misplaced.parent / name)
+    shutil.copy(records.flight_path(a, "fa-regular", 1), records.flight_path(work, "fa-regular", 7))
+    report.write_report(work)
+    df = pd.read_csv(work / "flights.csv")
+    assert len(df) == len(list((a / "flights").glob("*/run-*.nc")))
 
 
 def test_walkthrough_covers_the_toolkit_and_can_run_with_nbconvert():

@@ -87,6 +87,11 @@ class Goal:
         A₁ of eq. 2 [cm] (5); the other amplitudes follow A.28.
     f1 : float
         f₁ of A.28 [Hz] (0.2).
+    lead, step : float
+        The goal's clock [s]: re-plan k aims at the goal at time lead + k · step. 0 (the
+        default) means the horizon (lead) and the re-plan interval (step), so the goal is
+        the flower at each horizon's end. The authors' scripts sample the flower on a clock
+        of their own (docs/decisions.md §D15), which these reproduce.
 
     The goal x = 0, ẋ = 0, θ̇ = 0 always; φ is not a goal.
 
@@ -100,19 +105,31 @@ class Goal:
     theta: float = math.pi / 2
     amplitude: float = 5.0
     f1: float = 0.2
+    lead: float = 0.0
+    step: float = 0.0
 
     def __post_init__(self):
         from moth import validate
 
         validate.choice("goal.task", self.task, TASKS)
-        for name in ("theta", "amplitude", "f1"):
+        for name in ("theta", "amplitude", "f1", "lead", "step"):
             object.__setattr__(self, name, validate.number(f"goal.{name}", getattr(self, name)))
         if self.f1 <= 0:
             raise ValueError(f"goal.f1: expected a positive frequency [Hz], got {self.f1!r}")
+        for name in ("lead", "step"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"goal.{name}: expected a time [s] ≥ 0 (0: the default), got "
+                                 f"{getattr(self, name)!r}")
 
     def state(self, t) -> np.ndarray:
         """The goal state (..., 8) at times ``t`` [s] (:func:`goal_state`)."""
         return goal_state(t, self.amplitude, self.f1, self.theta, self.task)
+
+    def times(self, n: int, horizon: float, interval: float) -> np.ndarray:
+        """The goal times (n,) [s] of re-plans 0 … n − 1: lead + k · step (defaults: the horizon
+        and the re-plan interval, so each re-plan aims at its horizon's end)."""
+        step = self.step or interval
+        return np.arange(n) * step + (self.lead or horizon)
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)

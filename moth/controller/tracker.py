@@ -119,7 +119,7 @@ def fly(config: Configuration | str | None = None, duration: float = 10.0, seed:
     states[0] = y
     controls = np.full((n, 4), np.nan)
     predicted = np.full((n, 8), np.nan)
-    goals = config.goal.state(times[:-1] + s.horizon)
+    goals = config.goal.state(config.goal.times(n, s.horizon, s.interval))
     losses = np.full(n, np.nan)
     diverged = np.zeros(n, dtype=np.int64)
     refined = np.zeros(n, dtype=np.int64)

@@ -235,7 +235,10 @@ def design(base=None, *, runs: int = 40, duration: float = 10.0, seed: int = 0,
         raise ValueError(f"design: {len(specs)} cells; expected at most {CELLS_MAX}")
     out, seen = [], set()
     for i, (name, fields) in enumerate(specs):
-        where = f"cell {name or i}"
+        d = {resolve_field(k)[1]: v for k, v in fields}
+        group = [("treatment", d.get("treatment", base.params.treatment)),
+                 ("abdomen", d.get("abdomen", base.params.abdomen))]
+        where = f"cell {name or _name(group + fields)}"
         try:
             cfg = base.with_fields(dict(fields))
         except ValueError as exc:
@@ -265,6 +268,7 @@ def paper_design(base=None, runs: int = 40, duration: float = 10.0, seed: int = 
     for g in groups:
         if g not in GROUPS:
             raise ValueError(f"unknown group {g!r}; expected one of {', '.join(GROUPS)}")
+    groups = sorted(groups, key=GROUPS.index)  # the paper's order, whatever the order given
     cells = [{"treatment": g.split("-")[0], "abdomen": g.split("-")[1]} for g in groups]
     return design(base, runs=runs, duration=duration, seed=seed, cells=cells, samples=samples)
 

@@ -296,8 +296,20 @@ def claim_rows(an: dict, alpha: float = 0.05, duration: float | None = None,
     return rows
 
 
+def _options(manifest: dict) -> dict:
+    """The study's options as the first manifests recorded them, from its design."""
+    from moth.study.records import manifest_design
+
+    d = manifest_design(manifest)
+    s = d.base.controller
+    return {"runs": d.runs, "duration": d.duration, "seed": d.seed, "samples": s.samples,
+            "screen_steps": s.screen_steps, "horizon": s.horizon, "execute": s.execute,
+            "mid_steps": s.mid_steps, "tol": s.tol, "workers": manifest.get("options", {}).get(
+                "workers"), "configuration": d.base.name}
+
+
 def _scale(manifest: dict, df) -> dict:
-    opt = manifest.get("options", {})
+    opt = _options(manifest)
     runs = opt.get("runs")
     got = df.groupby("group", observed=False).size().to_dict() if len(df) else {}
     from moth.study.design import PAPER_SCALE
@@ -305,14 +317,14 @@ def _scale(manifest: dict, df) -> dict:
     below = [f"{k} {opt.get(k)} < {v}" for k, v in PAPER_SCALE.items()
              if opt.get(k) is not None and opt.get(k) < v]
     from moth.controller.boxes import control_box
+    from moth.study.records import manifest_design
 
-    recorded = manifest.get("study", {}).get("box")
-    boxes = sorted(set(df["box"])) if len(df) and "box" in df else []
-    if recorded is not None:
-        box = control_box(recorded)
+    boxes = {c.config.control_box.describe() for c in manifest_design(manifest).cells}
+    if len(boxes) == 1:
+        box = control_box(manifest_design(manifest).cells[0].config.control_box)
         name, bounds = box.name, box.describe()
-    else:  # a study from before the box was recorded: what its files say
-        name = bounds = " + ".join(boxes) or "not recorded"
+    else:
+        name = bounds = "per cell: " + "; ".join(sorted(boxes))
     return {"cost": _cost(manifest, df), "runs": runs, "duration": opt.get("duration"),
             "samples": opt.get("samples"),
             "screen_steps": opt.get("screen_steps"), "seed": opt.get("seed"),
@@ -326,7 +338,7 @@ def _cost(manifest: dict, df) -> str:
     history = manifest.get("history", [])
     sweep = sum(float(h.get("wall_time_s", 0.0)) for h in history)
     flown = sum(int(h.get("flown", 0)) + len(h.get("rerun", [])) for h in history)
-    workers = manifest.get("options", {}).get("workers")
+    workers = _options(manifest).get("workers")
     parts = [f"{len(df)} flights"]
     if history:
         parts.append(f"{sweep:.0f} s of sweep wall time for the {flown} flown "
