@@ -34,9 +34,9 @@ lost.
 
 The bounds hold when δ bounds the true error. The embedded estimate is an
 *estimate*: in single state components it falls below the true error by up
-to 26× at 10 steps per 20 ms, 9× at 20, 7× at 40 and 5× at 80 (worst of 2500
-samples, both boxes and abdomen sizes), so the safety factors are 50, 20, 20
-and 10, a margin of about 2×. ``tests/test_selection.py`` checks the bound
+to 65× at 10 steps per 20 ms, 249× at 20, 74× at 40 and 84× at 80 (worst of
+2500 samples in every regime the committed studies use; :func:`safety_for`),
+so the safety factors are 150, 500, 200 and 200, a margin of about 2×. ``tests/test_selection.py`` checks the bound
 itself (every sample's accurate loss lies in its interval) and the outcome:
 at states from real flights of all eight groups under both control boxes,
 integrating all 2500 samples accurately picks the same winner
@@ -65,14 +65,18 @@ _JAC_EVERY = 10
 def safety_for(steps: int, horizon: float = 0.02) -> float:
     """Safety factor on the error estimate at ``steps`` fixed steps per ``horizon``.
 
-    50 below 20 steps per 20 ms, 20 below 80, 10 from 80 on. The embedded
+    150 below 20 steps per 20 ms, 500 below 40, 200 from 40 on. The embedded
     estimate falls below the true error of single state components by at most
-    26× at 10 steps, 9× at 20, 7× at 40 and 5× at 80 per 20 ms (worst of 2500
-    samples of both boxes and abdomen sizes), so each factor keeps a margin of
-    about 2×.
+    65× at 10 steps, 249× at 20, 74× at 40 and 84× at 80 per 20 ms (worst of 2500
+    samples at two states of a real flight in every regime of
+    ``tests/test_certification_regimes.py``: the paper's groups under both boxes,
+    ``code-2019`` and the extremes of the authors' Paper II grid; the stiffest,
+    ``code-2019``'s reduced abdomen and the half-size moth, need the most), so each
+    factor keeps a margin of about 2× (docs/decisions.md §D13). The factors change
+    only the cost, never the winner, while they hold.
     """
     per_20ms = steps * 0.02 / horizon
-    return 50.0 if per_20ms < 20 else (20.0 if per_20ms < 80 else 10.0)
+    return 150.0 if per_20ms < 20 else (500.0 if per_20ms < 40 else 200.0)
 
 
 def ladder(screen_steps: int | None = SCREEN_STEPS, mid_steps: int | None = MID_STEPS,
