@@ -1,0 +1,159 @@
+"""A study of the authors' Paper II grid, validated against their own per-flight results.
+
+:func:`project_table` scores every flight of a study folder under the authors'
+definitions (:mod:`moth.metrics_authors`, docs/decisions.md §D15) and keys it by
+the grid's factors read from the flight's own configuration; :func:`write_validation`
+writes the study's ``flights.csv`` (one row per flight: cell, run, seed, the five key
+columns, ``ndTE``, ``cost``), ``comparison.csv`` (:func:`moth.study.paper2.comparison`),
+the figure of all cells and ``report.md`` into a folder. Every project number of
+``comparison.csv`` recomputes from that ``flights.csv``, every authors' number from
+their CSV.
+
+The factors of a flight are its configuration's: the abdominal-mass multiplier is
+``params.abdomen_scale``, the spring multiplier ``params.kappa / 23000`` (the
+authors' K = K_mod · s · 23000; the length scale is applied by the configuration's
+scaling), ``scaling.length_scale``, ``scaling.petiole``, and the task ``vertical``
+for the flower of eq. 2, ``hover`` for hovering.
+"""
+
+from __future__ import annotations
+
+import math
+import pathlib
+
+import numpy as np
+
+from moth.metrics_authors import flight_metrics
+from moth.model import TREATMENTS
+
+__all__ = ["K_BASE", "flight_keys", "flight_scores", "project_table", "write_validation"]
+
+#: The spring constant the authors' K_mod multiplies [dyn·cm/rad] (run_model12h_multiCore_P2.py:138).
+K_BASE = 23000.0
+_TASK = {"track": "vertical", "hover": "hover"}
+
+
+def flight_keys(config) -> dict:
+    """The five key columns of a flight from its configuration (module docstring)."""
+    return {"task": _TASK[config.goal.task], "abdominal_mass": float(config.params.abdomen_scale),
+            "spring_constant": float(config.params.kappa) / K_BASE,
+            "length_scale": float(config.scaling.length_scale),
+            "petiole_length": float(config.scaling.petiole)}
+
+
+def flight_scores(flight) -> dict:
+    """``ndTE``, ``cost`` and the work of one flight under the authors' definitions (§D15).
+
+    The goal at re-plan instant k is on the configuration's goal clock, at
+    k · (goal.step or the re-plan interval): the authors' curation compares the state
+    stored at each instant with the goal sample of that instant.
+    """
+    c, m = flight.config, flight.params
+    s = c.controller
+    n = len(flight.times)
+    step = c.goal.step or s.interval
+    goal_xy = c.goal.state(np.arange(n) * step)[:, :2]
+    t = TREATMENTS[m.treatment]
+    return flight_metrics(flight.times, flight.states, flight.controls, goal_xy, m1=m.m1, g=m.g,
+                          a1=m.a1, a2=m.a2, petiole_fraction=c.scaling.petiole,
+                          wing_torque=t["wing_torque"], force_shifted=t["force_shifted"],
+                          L1=m.L1, L3=m.L3)
+
+
+def project_table(study_dir):
+    """One row per flight of a study folder: cell, run, seed, complete, the keys, the scores.
+
+    Only the design's own files count, each checked to be its flight
+    (:func:`moth.study.records.check_flight`).
+    """
+    import pandas as pd
+
+    from moth.study.stats import _flight_files, _load, study_design
+
+    design = study_design(study_dir)
+    rows = []
+    for cell, run, path in _flight_files(study_dir, design):
+        f = _load(path, cell, run, design)
+        sc = flight_scores(f)
+        rows.append({"cell": cell.name, "run": run, "seed": str(f.seed),
+                     "complete": bool(f.complete), **flight_keys(f.config),
+                     "ndTE": sc["ndTE"], "cost": sc["cost"], "work_mJ": sc["work_mJ"],
+                     "cost_inf_segments": sc["n_cost_inf"], "replans": len(f.loss),
+                     "wall_time_s": f.wall_time,
+                     "path": path.relative_to(study_dir).as_posix()})
+    return pd.DataFrame(rows)
+
+
+def _fmt(v) -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "n/a"
+    return f"{v:.3g}"
+
+
+def write_validation(study_dir, out=None, authors=None) -> pathlib.Path:
+    """Write ``flights.csv``, ``comparison.csv``, ``fig_paper2.png`` and ``report.md``.
+
+    Parameters
+    ----------
+    study_dir : path
+        A study folder of the grid (``moth sweep --design`` of the validation design).
+    out : path, optional
+        Where to write (default ``study_dir``).
+    authors : pandas.DataFrame, optional
+        The authors' table (default the bundled copies, :func:`moth.study.paper2.authors_table`).
+
+    Returns
+    -------
+    pathlib.Path
+        The report.
+    """
+    from moth.io import atomic_write
+    from moth.study import paper2
+    from moth.study.paper2_figure import comparison_figure
+    from moth.study.records import read_manifest
+
+    study_dir = pathlib.Path(study_dir)
+    out = pathlib.Path(out) if out is not None else study_dir
+    out.mkdir(parents=True, exist_ok=True)
+    manifest = read_manifest(study_dir)
+    project = project_table(study_dir)
+    if project.empty:
+        raise ValueError(f"{study_dir}: no flights yet (run `moth sweep --design ...` first)")
+    authors = paper2.authors_table() if authors is None else authors
+    complete = project[project["complete"]]
+    table = paper2.comparison(authors, complete)
+    atomic_write(out / "flights.csv",
+                 lambda tmp: project.to_csv(tmp, index=False, float_format="%.10g"))
+    paper2.write_comparison(table, out / "comparison.csv")
+    fig = comparison_figure(authors, complete, out / "fig_paper2.png")
+    history = manifest.get("history", [])
+    sweep_s = sum(float(h.get("wall_time_s", 0.0)) for h in history)
+    lines = [f"# Validation against the authors' Paper II grid: {study_dir.name}", "",
+             ("The authors' per-flight results (JorgeBJr/multibodyDynamicsModel@7891f76, "
+              "`dataFolder_GLM/`, bundled in `moth/data/authors_paper2/` with their provenance) "
+              "beside this project's flights of the same cells, flown from the authors' own "
+              "set-up (`code-2020` with the grid's factors; docs/decisions.md §D15, §D16) and "
+              "scored with the authors' definitions (`moth.metrics_authors`), fixed before "
+              "any comparison. Nothing was tuned to agree."), "",
+             f"Flights: {len(project)} ({int(complete.shape[0])} complete) in "
+             f"{project['cell'].nunique()} cells; sweep wall time {sweep_s:.0f} s; per flight "
+             f"{project['wall_time_s'].median():.1f} s median.", "",
+             "![all cells](fig_paper2.png)", "",
+             "| task | cell | metric | authors n | authors median [IQR] | project n | "
+             "project median [IQR] | ratio project/authors | Mann–Whitney P |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for r in table.itertuples(index=False):
+        cell = (r.abdominal_mass, r.spring_constant, r.length_scale, r.petiole_length)
+        ratio = (r.median_project / r.median_authors
+                 if r.n_authors and r.n_project and r.median_authors else math.nan)
+        lines.append(f"| {r.task} | {paper2.cell_label(cell)} | {r.metric} | {r.n_authors} | "
+                     f"{_fmt(r.median_authors)} [{_fmt(r.q25_authors)}, {_fmt(r.q75_authors)}] | "
+                     f"{r.n_project} | {_fmt(r.median_project)} [{_fmt(r.q25_project)}, "
+                     f"{_fmt(r.q75_project)}] | {_fmt(ratio)} | {_fmt(r.mannwhitney_p)} |")
+    lines += ["", "Files: `flights.csv` (one row per project flight: the five key columns, "
+              "`ndTE` and `cost` under the authors' definitions), `comparison.csv` (one row per "
+              "cell and metric), `fig_paper2.png`.", ""]
+    text = "\n".join(lines)
+    atomic_write(out / "report.md", lambda tmp: tmp.write_text(text))
+    del fig
+    return out / "report.md"
