@@ -11,7 +11,7 @@ import argparse
 import importlib
 import sys
 
-__all__ = ["COMMANDS", "HELP_GROUPS", "main"]
+__all__ = ["COMMANDS", "EXIT_TERMINATED", "HELP_GROUPS", "Terminated", "main"]
 
 #: Subcommand modules, in the order ``moth --help`` lists them.
 COMMANDS = [
@@ -61,12 +61,27 @@ class UserError(Exception):
 
 #: Exit status of a bad input (argparse's), and of an unexpected internal error.
 EXIT_USAGE, EXIT_INTERNAL = 2, 70
+#: Exit status after SIGTERM (128 + 15, as a shell reports a process it terminated).
+EXIT_TERMINATED = 128 + 15
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM arrived: raised in the main thread so that every ``finally`` runs (temporary
+    files removed, locks released, a sweep's manifest marked interrupted)."""
+
+
+def _on_sigterm(signum, frame):
+    import signal
+
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # a second SIGTERM ends the process at once
+    raise Terminated()
 
 
 class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors: ``moth fly: error: ... (see moth fly --help)``."""
 
     def error(self, message):
+        message = message.replace("\r", "\\r").replace("\n", "\\n")  # a value's line break
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
@@ -103,21 +118,30 @@ def main(argv: list[str] | None = None) -> int:
     int
         0 on success, the command's own status (e.g. 1 for a failed flight),
         2 for a bad input (one line on stderr naming the field or file), 130 on
-        Ctrl-C and 70 for an unexpected internal error (one line; set
-        ``MOTH_DEBUG=1`` for the traceback).
+        Ctrl-C, 143 on SIGTERM (both after cleaning up: no temporary file, lock or
+        "running" status is left) and 70 for an unexpected internal error (one
+        line; set ``MOTH_DEBUG=1`` for the traceback).
     """
     import os
+    import signal
+    import threading
 
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "_run", None):
         parser.print_help()
         return EXIT_USAGE
+    installed = threading.current_thread() is threading.main_thread()
+    if installed:
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         return int(args._run(args) or 0)
     except (ValueError, OSError, UserError) as exc:  # OSError: missing, unreadable, unwritable
         print(f"moth {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_USAGE
+    except Terminated:
+        print(f"moth {args.command}: terminated (SIGTERM)", file=sys.stderr)
+        return EXIT_TERMINATED
     except KeyboardInterrupt:
         print(f"moth {args.command}: interrupted", file=sys.stderr)
         return 130
@@ -127,6 +151,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"moth {args.command}: internal error: {type(exc).__name__}: {_one_line(exc)} "
               "(a bug: please report it; MOTH_DEBUG=1 shows the traceback)", file=sys.stderr)
         return EXIT_INTERNAL
+    finally:
+        if installed:
+            signal.signal(signal.SIGTERM, previous)
 
 
 def _one_line(exc: BaseException) -> str:

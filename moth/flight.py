@@ -246,6 +246,17 @@ def _py(v):
     return v.item() if isinstance(v, np.generic) else v
 
 
+def _flag(name: str, value) -> bool:
+    """A boolean attribute as written (an integer 0 or 1, or a bool); anything else is refused.
+
+    Strict on purpose: ``bool("False")`` is True, so a string is never read as a flag.
+    """
+    value = _py(value)
+    if isinstance(value, (bool, int)) and value in (0, 1):
+        return bool(value)
+    raise ValueError(f"attribute {name}: expected 0 or 1, got {value!r}")
+
+
 def _params_from_attrs(attrs: dict) -> Params:
     fields = {f.name: f for f in dataclasses.fields(Params)}
     kw = {}
@@ -257,7 +268,7 @@ def _params_from_attrs(attrs: dict) -> Params:
             raise ValueError(f"unknown parameter attribute {key!r}")
         value = _py(value)
         if name == "drag":
-            value = bool(value)
+            value = _flag(key, value)
         kw[name.removesuffix("_override")] = value
     missing = {f for f in fields if not f.endswith("_override")} - set(kw)
     if missing:
@@ -338,7 +349,8 @@ def from_xarray(ds) -> Flight:
         cost_of_transport=ds["cost_of_transport"].values,
         params=params, settings=settings,
         seed=int(attrs["seed"]), wall_time=float(attrs["wall_time_s"]),
-        complete=bool(attrs["complete"]), config=_config_from_attrs(attrs, params, settings, states),
+        complete=_flag("complete", attrs["complete"]),
+        config=_config_from_attrs(attrs, params, settings, states),
         planner=str(attrs.get("planner", "random-sampling")))
 
 
@@ -366,18 +378,42 @@ def _from_format1(ds) -> Flight:
         tracking_error=ds["tracking_error"].values, work=ds["work"].values,
         cost_of_transport=ds["cost_of_transport"].values, params=p, settings=settings,
         seed=int(ds.attrs["seed"]), wall_time=float(ds.attrs["wall_time_s"]),
-        complete=bool(ds.attrs["complete"]))
+        complete=_flag("complete", ds.attrs["complete"]))
 
 
 def save_flight(flight: Flight, path) -> pathlib.Path:
     """Write ``flight.to_xarray()`` to ``path`` (NetCDF-4, h5netcdf), atomically.
 
+    The file is made in memory and written as bytes (:func:`moth.io.atomic_write`): HDF5
+    never writes to the disk itself, so a full disk is one OSError naming ``path`` and
+    leaves no partial file (HDF5 writing a file on a full disk crashes the process
+    when the file is closed).
+
     Returns
     -------
     pathlib.Path
     """
-    ds = flight.to_xarray()
-    return atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"))
+    return atomic_write(path, _netcdf_bytes(flight.to_xarray()))
+
+
+def _netcdf_bytes(ds) -> memoryview:
+    """``ds`` as the bytes of a NetCDF-4 file (h5netcdf), made in memory.
+
+    Under a dask.distributed client xarray would guard the in-memory buffer with a
+    distributed lock keyed by the buffer object, which the scheduler cannot know: the
+    write is done under dask's synchronous scheduler (a plain lock), as the data are
+    in memory anyway.
+    """
+    import contextlib
+    import sys
+
+    guard = contextlib.nullcontext()
+    if "dask" in sys.modules:
+        import dask
+
+        guard = dask.config.set(scheduler="synchronous")
+    with guard:
+        return ds.to_netcdf(engine="h5netcdf")
 
 
 def load_flight(path) -> Flight:
@@ -393,9 +429,14 @@ def load_flight(path) -> Flight:
     """
     import xarray as xr
 
+    from moth.io import kind_of
+
     path = pathlib.Path(path)
-    if not path.exists():
+    kind = kind_of(path, follow=True)
+    if kind is None:
         raise FileNotFoundError(f"result file {path} does not exist")
+    if kind != "a file":
+        raise ResultFileError(f"result file {path} is {kind}; expected a moth flight file")
     try:
         with xr.open_dataset(path, engine="h5netcdf") as ds:
             ds = ds.load()

@@ -1,20 +1,31 @@
-"""Result-file helpers: atomic writes and JSON-ready values.
+"""Result-file helpers: the one writer of every output, and JSON-ready values.
 
-Files are written to a temporary file in the same folder, then renamed, so a
-crash never leaves a half-written result. The flight file format itself is in
-:mod:`moth.flight`.
+Every file a ``moth`` command writes goes through :func:`atomic_output` (one file)
+or :func:`output_folder` (a set of files): the data go to a temporary file in the
+same folder, which is then renamed into place, so a crash never leaves a
+half-written result. Both refuse a target that is a symbolic link (dangling or
+not) or anything but a regular file or a new name (a folder, a device such as
+``/dev/null``, a FIFO, a socket): :func:`check_output` is the one check.
+:func:`open_output` opens a regular file in place (the sweep's lock) under the
+same rule. A write that fails (a full disk) removes its temporary file and is
+reported under the target's name, never the temporary one. The flight file
+format itself is in :mod:`moth.flight`.
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
+import json
 import math
 import os
 import pathlib
+import stat
 import tempfile
 
-__all__ = ["OUTPUTS_LISTING", "ResultFileError", "atomic_output", "atomic_write", "json_safe",
-           "output_folder", "read_table", "remove_temporaries", "temporary_glob"]
+__all__ = ["OUTPUTS_LISTING", "ResultFileError", "atomic_output", "atomic_write", "check_output",
+           "json_safe", "kind_of", "listed_outputs", "open_output", "output_folder", "read_table",
+           "refuse_overwriting_inputs", "regular_file", "remove_temporaries", "temporary_glob"]
 
 #: Marks a temporary file of :func:`atomic_output`: ``.<name>.<random>.tmp<suffix>``.
 _TMP_MARK = ".tmp"
@@ -30,6 +41,119 @@ def _umask() -> int:
     return mask
 
 
+# --------------------------------------------------------------------------- what a path is
+
+_KINDS = ((stat.S_ISLNK, "a symbolic link"), (stat.S_ISDIR, "a folder"), (stat.S_ISREG, "a file"),
+          (stat.S_ISFIFO, "a FIFO (named pipe)"), (stat.S_ISCHR, "a character device"),
+          (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"))
+
+
+def kind_of(path, follow: bool = False) -> str | None:
+    """What is at ``path``: ``"a file"``, ``"a folder"``, ``"a symbolic link"``, ``"a FIFO (named
+    pipe)"``, ``"a character device"``, ``"a block device"``, ``"a socket"``; None if nothing.
+
+    With ``follow`` a link is described by what it points to (None if it dangles).
+
+    Examples
+    --------
+    >>> kind_of("/dev/null")
+    'a character device'
+    """
+    try:
+        mode = (os.stat if follow else os.lstat)(path).st_mode
+    except (FileNotFoundError, NotADirectoryError):
+        return None
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:  # a loop of links
+            return "a symbolic link"
+        raise
+    return next((what for test, what in _KINDS if test(mode)), "a special file")
+
+
+def check_output(path, name: str | None = None) -> pathlib.Path:
+    """``path`` if moth may write it: a regular file or a new name, never a link.
+
+    Parameters
+    ----------
+    path : path
+        The target.
+    name : str, optional
+        The field, for the message (e.g. ``"--out"``).
+
+    Raises
+    ------
+    ValueError
+        ``"--out: /dev/null is a character device; expected a regular file or a new name"``;
+        a symbolic link (also a dangling one) is refused the same way: moth never writes
+        through a link, and never replaces one.
+    """
+    path = pathlib.Path(path)
+    kind = kind_of(path)
+    if kind in (None, "a file"):
+        return path
+    prefix = f"{name}: " if name else ""
+    if kind == "a symbolic link":
+        target = os.readlink(path) if os.path.islink(path) else "?"
+        raise ValueError(f"{prefix}{path} is a symbolic link (to {target}); expected a regular file "
+                         "or a new name (moth never writes through a link)")
+    raise ValueError(f"{prefix}{path} is {kind}; expected a regular file or a new name")
+
+
+def regular_file(path, what: str = "file") -> pathlib.Path:
+    """``path`` if it is (or links to) an existing regular file; else the one-line error.
+
+    A FIFO, a device or a socket is refused before anything opens it (opening a FIFO
+    would block).
+
+    Raises
+    ------
+    FileNotFoundError
+        Nothing there.
+    ValueError
+        ``"{path}: is a FIFO (named pipe); expected a {what}"``, a folder likewise.
+    """
+    path = pathlib.Path(path)
+    kind = kind_of(path, follow=True)
+    if kind is None:
+        raise FileNotFoundError(f"{path}: does not exist; expected a {what}")
+    if kind != "a file":
+        raise ValueError(f"{path}: is {kind}; expected a {what}")
+    return path
+
+
+def refuse_overwriting_inputs(outputs, inputs, name: str = "--out") -> None:
+    """Refuse outputs that would replace one of the inputs (the same file, by any path).
+
+    Parameters
+    ----------
+    outputs, inputs : iterables of paths
+    name : str
+        The option that chose the outputs, for the message.
+
+    Raises
+    ------
+    ValueError
+        ``"--out: F.nc is also an input (F.nc); expected another output path"``.
+    """
+    ins = []
+    for p in inputs:
+        try:
+            ins.append((pathlib.Path(p), os.stat(p)))
+        except OSError:
+            continue
+    for out in outputs:
+        try:
+            st = os.stat(out)
+        except OSError:
+            continue  # a new name replaces nothing
+        for p, st_in in ins:
+            if (st.st_dev, st.st_ino) == (st_in.st_dev, st_in.st_ino):
+                raise ValueError(f"{name}: writing {out} would replace the input {p}; expected "
+                                 "an output path that is not an input")
+
+
+# --------------------------------------------------------------------------- one file
+
 def temporary_glob(path) -> str:
     """The glob pattern (relative to ``path``'s folder) of :func:`atomic_output`'s temporaries for ``path``.
 
@@ -43,46 +167,254 @@ def temporary_glob(path) -> str:
 def remove_temporaries(path) -> list:
     """Remove the temporaries that a killed writer of ``path`` left beside it; return their paths.
 
-    Call it only while no other process may be writing ``path`` (e.g. under a study's lock).
+    Only regular files (and links, which are removed, not followed) are removed. Call it
+    only while no other process may be writing ``path`` (e.g. under a study's lock).
     """
     path = pathlib.Path(path)
     if not path.parent.is_dir():
         return []
-    removed = sorted(path.parent.glob(temporary_glob(path)))
+    removed = [p for p in sorted(path.parent.glob(temporary_glob(path)))
+               if kind_of(p) in ("a file", "a symbolic link")]
     for tmp in removed:
         tmp.unlink(missing_ok=True)
     return removed
+
+
+def _named(exc: OSError, target) -> OSError:
+    """``exc`` reported under ``target``'s name (not a hidden temporary one)."""
+    return OSError(exc.errno, exc.strerror or str(exc), str(target))
 
 
 @contextlib.contextmanager
 def atomic_output(path):
     """Yield a temporary path beside ``path``; move it into place on success.
 
-    The temporary file lives in the same folder (so :func:`os.replace` is
-    atomic), keeps the suffix (so writers that infer a format from it still
-    work) and gets ordinary permissions (mkstemp's are 0600). On error it is
-    removed and ``path`` is left untouched; a writer killed outright leaves it,
-    named as :func:`temporary_glob` says, for :func:`remove_temporaries`.
+    The target must be a regular file or a new name (:func:`check_output`, before and
+    again just before the rename). The temporary file lives in the same folder (so
+    :func:`os.replace` is atomic), keeps the suffix (so writers that infer a format from
+    it still work) and gets ordinary permissions (mkstemp's are 0600). On error it is
+    removed and ``path`` is left untouched; an :class:`OSError` (e.g. a full disk) is
+    re-raised naming ``path``. A writer killed outright leaves the temporary, named as
+    :func:`temporary_glob` says, for :func:`remove_temporaries`.
     """
-    path = pathlib.Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f"{_TMP_MARK}{path.suffix}",
-                               dir=path.parent)  # matches temporary_glob(path)
+    path = check_output(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f"{_TMP_MARK}{path.suffix}",
+                                   dir=path.parent)  # matches temporary_glob(path)
+    except OSError as exc:
+        raise _named(exc, path) from None
     os.close(fd)
     os.chmod(tmp, 0o666 & ~_umask())
     try:
         yield pathlib.Path(tmp)
+        check_output(path)
         os.replace(tmp, path)
+    except OSError as exc:
+        pathlib.Path(tmp).unlink(missing_ok=True)
+        raise _named(exc, path) from None
     except BaseException:
         pathlib.Path(tmp).unlink(missing_ok=True)
         raise
 
 
+def _write_bytes(path: pathlib.Path, data) -> None:
+    """Write ``data`` to the (new, regular) file ``path`` with os.write, flushed to disk."""
+    view = memoryview(data).cast("B")
+    fd = os.open(path, os.O_WRONLY | os.O_TRUNC | os.O_NOFOLLOW | getattr(os, "O_CLOEXEC", 0))
+    try:
+        while view:
+            view = view[os.write(fd, view):]
+        os.fsync(fd)  # a full disk shows here on file systems that defer allocation
+    finally:
+        os.close(fd)
+
+
 def atomic_write(path, write) -> pathlib.Path:
-    """Call ``write(tmp_path)`` on a temporary file next to ``path``, then rename it to ``path``."""
+    """Write ``path`` atomically (:func:`atomic_output`).
+
+    Parameters
+    ----------
+    path : path
+        A regular file or a new name.
+    write : callable or bytes or str
+        ``write(tmp_path)`` writes the temporary file; or the contents themselves
+        (bytes, a memoryview, or str as UTF-8), written with :func:`os.write` so that a
+        full disk is one :class:`OSError` naming ``path`` and no partial file.
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    if isinstance(write, str):
+        write = write.encode()
     with atomic_output(path) as tmp:
-        write(tmp)
+        if callable(write):
+            write(tmp)
+        else:
+            _write_bytes(tmp, write)
     return pathlib.Path(path)
+
+
+def open_output(path, mode: str = "a"):
+    """Open ``path`` in place (created if missing) as a regular file, never through a link.
+
+    For a file that is used where it is, such as a lock. Raises ValueError as
+    :func:`check_output` (a link, a FIFO, a device: refused before and after opening).
+    """
+    path = check_output(path)
+    flags = os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | getattr(os, "O_CLOEXEC", 0) | os.O_NONBLOCK
+    try:
+        fd = os.open(path, flags, 0o666)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            check_output(path)  # a link that appeared meanwhile: the named error
+        raise _named(exc, path) from None
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        os.close(fd)
+        check_output(path)
+        raise ValueError(f"{path}: not a regular file; expected a regular file or a new name")
+    os.set_blocking(fd, True)
+    return os.fdopen(fd, mode)
+
+
+# --------------------------------------------------------------------------- a set of files
+
+#: The listing of the files each command wrote into an output folder (see :func:`output_folder`).
+OUTPUTS_LISTING = ".moth-outputs.json"
+_LISTING_FORMAT = "moth-outputs/2"
+
+
+def _plain_name(name) -> bool:
+    """A plain file name in the folder itself: no path, no ``..``, not hidden."""
+    return (isinstance(name, str) and name not in ("", ".", "..") and not name.startswith(".")
+            and pathlib.PurePosixPath(name).name == name and "\\" not in name and "\0" not in name)
+
+
+def _read_listing(folder: pathlib.Path) -> dict:
+    """``{command: [file names]}`` of ``folder``'s listing; {} if absent or not a listing."""
+    listing = folder / OUTPUTS_LISTING
+    if kind_of(listing) != "a file":
+        return {}
+    try:
+        data = json.loads(listing.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    commands = data.get("commands") if isinstance(data, dict) else None
+    if data.get("format") != _LISTING_FORMAT or not isinstance(commands, dict):
+        return {}  # an older or foreign listing: nothing in it is trusted
+    return {str(c): [n for n in names if _plain_name(n)] for c, names in commands.items()
+            if isinstance(names, list)}
+
+
+def listed_outputs(folder) -> set:
+    """Every file name that a moth command recorded as its output in ``folder``.
+
+    Readers skip these (e.g. ``moth tracks`` never reads a ``metrics.csv`` it wrote
+    as a track).
+    """
+    return {n for names in _read_listing(pathlib.Path(folder)).values() for n in names}
+
+
+def _write_listing(folder: pathlib.Path, commands: dict) -> None:
+    text = json.dumps({"format": _LISTING_FORMAT, "commands": commands}, indent=1,
+                      sort_keys=True) + "\n"
+    atomic_write(folder / OUTPUTS_LISTING, text)
+
+
+@contextlib.contextmanager
+def output_folder(folder, command: str | None = None, names=None, last: str | None = None):
+    """Write a command's set of result files into ``folder`` as one set.
+
+    Yields a staging folder (hidden, inside ``folder``) to write the files into by
+    name. On success:
+
+    1. every target is checked (:func:`check_output`: no link, no special file) before
+       anything in ``folder`` changes;
+    2. with ``last``, the old ``folder/last`` is removed first;
+    3. every staged file replaces its namesake (:func:`os.replace`), ``last`` at the
+       end, after the files this command wrote before and not now are removed.
+
+    So with ``last`` (e.g. ``report.md``) that file is the set's mark: whenever it
+    exists, every file beside it of the command's set is of its own run; a run killed
+    or failing midway leaves no ``last`` (and a rerun completes the set), never a
+    mix under an old ``last``.
+
+    Stale files are removed only if this command wrote them: each is named in this
+    command's entry of ``folder/.moth-outputs.json`` (one entry per command, so one
+    command's rerun never touches another's files), is one of ``names``, is a plain
+    name in ``folder`` itself (no path, no ``..``) and a regular file (not a link).
+    A listing that is not moth's is ignored. Files no listing names (the user's own)
+    are never touched. On error the staging folder is removed and ``folder`` is left
+    as it was (an :class:`OSError` is re-raised naming the file in ``folder``, not in
+    the staging folder).
+
+    Parameters
+    ----------
+    folder : path
+        Created if missing.
+    command : str, optional
+        The command whose set this is (its entry in the listing); None keeps no listing
+        and removes nothing (a folder that must hold only what is handed out, such as
+        blinded clips).
+    names : collection of str, optional
+        Every file name the command may write here; a staged file outside it is a bug.
+    last : str, optional
+        The file committed last (see above).
+    """
+    import shutil
+
+    folder = pathlib.Path(folder)
+    created = not folder.exists()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        stage = pathlib.Path(tempfile.mkdtemp(prefix=".staging-", dir=folder))
+    except OSError as exc:
+        raise _named(exc, folder) from None
+    try:
+        try:
+            yield stage
+        except BaseException as exc:
+            shutil.rmtree(stage, ignore_errors=True)
+            if created:
+                with contextlib.suppress(OSError):
+                    folder.rmdir()  # only if empty: a failed first run leaves no folder
+            if isinstance(exc, OSError):
+                where = exc.filename
+                inside = where is not None and pathlib.Path(where).parent == stage
+                raise _named(exc, folder / pathlib.Path(where).name if inside else folder) from None
+            raise
+        written = sorted(p.name for p in stage.iterdir() if p.is_file())
+        if names is not None and set(written) - set(names):
+            raise RuntimeError(f"{command}: wrote {sorted(set(written) - set(names))}, not among "
+                               f"its outputs {sorted(names)}")
+        for name in written:
+            check_output(folder / name)
+        listing = _read_listing(folder) if command else {}
+        previous = set(listing.get(command, [])) if command else set()
+        stale = sorted(n for n in previous - set(written)
+                       if (names is None or n in names) and kind_of(folder / n) == "a file")
+        try:
+            if command:  # first: a listing that covers every file of ours a crash may leave
+                _write_listing(folder, {**listing, command: sorted(previous | set(written))})
+            if last in written and kind_of(folder / last) == "a file":
+                (folder / last).unlink()
+            for name in sorted(written, key=lambda n: n == last):
+                if name == last:
+                    for old in stale:
+                        (folder / old).unlink(missing_ok=True)
+                os.chmod(stage / name, 0o666 & ~_umask())
+                os.replace(stage / name, folder / name)
+            if last not in written:
+                for old in stale:
+                    (folder / old).unlink(missing_ok=True)
+        except OSError as exc:
+            raise _named(exc, folder) from None
+        if command:
+            with contextlib.suppress(OSError):  # the wider listing above is as good
+                _write_listing(folder, {**listing, command: written})
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
 
 
 def json_safe(obj):
@@ -115,6 +447,9 @@ def json_safe(obj):
 def read_table(path, what: str = "CSV table", **kwargs):
     """Read a CSV with :func:`pandas.read_csv`; a missing, empty, binary or malformed file is named.
 
+    The file must be a regular file (:func:`regular_file`: a FIFO is never opened); a
+    UTF-8 byte-order mark (as spreadsheet programs write) is dropped.
+
     Parameters
     ----------
     path : path
@@ -132,57 +467,8 @@ def read_table(path, what: str = "CSV table", **kwargs):
     """
     import pandas as pd
 
-    path = pathlib.Path(path)
-    if not path.exists():
-        raise FileNotFoundError(f"{path}: does not exist; expected a {what}")
-    if path.is_dir():
-        raise ValueError(f"{path}: is a folder; expected a {what}")
+    path = regular_file(path, what)
     try:
-        return pd.read_csv(path, **kwargs)
+        return pd.read_csv(path, encoding=kwargs.pop("encoding", "utf-8-sig"), **kwargs)
     except (UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError, ValueError) as exc:
         raise ValueError(f"{path}: not a readable {what} ({' '.join(str(exc).split())})") from None
-
-
-#: The listing of the files a command wrote into an output folder (see :func:`output_folder`).
-OUTPUTS_LISTING = ".moth-outputs.json"
-
-
-@contextlib.contextmanager
-def output_folder(folder, record: bool = True):
-    """Write a command's set of result files into ``folder`` as one set.
-
-    Yields a staging folder (hidden, inside ``folder``) to write the files
-    into by name. On success every staged file replaces its namesake in
-    ``folder`` (:func:`os.replace`), files that the previous run listed in
-    ``folder/.moth-outputs.json`` but this run did not write are removed, and
-    the listing is rewritten: a rerun leaves no stale result beside the new
-    ones. Files the listing does not name (the user's own) are never touched.
-    On error the staging folder is removed and ``folder`` is left as it was.
-    With ``record=False`` no listing is kept (nothing is ever removed), for a
-    folder that must hold only what is handed out, such as blinded clips.
-    """
-    import json
-    import shutil
-
-    folder = pathlib.Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    stage = pathlib.Path(tempfile.mkdtemp(prefix=".staging-", dir=folder))
-    try:
-        yield stage
-        listing = folder / OUTPUTS_LISTING
-        try:
-            previous = set(json.loads(listing.read_text())["files"])
-        except (OSError, ValueError, KeyError, TypeError):
-            previous = set()
-        written = sorted(p.name for p in stage.iterdir() if p.is_file())
-        for name in written:
-            os.chmod(stage / name, 0o666 & ~_umask())
-            os.replace(stage / name, folder / name)
-        for name in sorted(previous - set(written)):
-            if pathlib.Path(name).name == name:  # a plain file name, never a path elsewhere
-                (folder / name).unlink(missing_ok=True)
-        if record:
-            text = json.dumps({"files": written}, indent=1) + "\n"
-            atomic_write(listing, lambda tmp: tmp.write_text(text))
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)

@@ -276,8 +276,11 @@ def read_overrides(path) -> dict:
         raise FileNotFoundError(f"parameter file {path} does not exist")
     if path.is_dir():
         raise ValueError(f"parameter file {path}: is a folder; expected a TOML file")
-    if not path.is_file():
-        raise ValueError(f"parameter file {path}: not a regular file; expected a TOML file")
+    if not path.is_file():  # a FIFO would block: never opened
+        from moth.io import kind_of
+
+        raise ValueError(f"parameter file {path}: is {kind_of(path, follow=True)}; expected a "
+                         "TOML file")
     try:
         return tomllib.loads(path.read_text(encoding="utf-8-sig"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:

@@ -129,16 +129,22 @@ def weights(name, values: dict, known) -> dict:
 
 
 def input_path(name, path, kind: str = "file") -> pathlib.Path:
-    """An existing file (``kind="file"``), folder (``"folder"``) or either (``"file or folder"``)."""
+    """An existing file (``kind="file"``), folder (``"folder"``) or either (``"file or folder"``).
+
+    "File" means a regular file (or a link to one): a FIFO, a device or a socket is
+    refused, named as what it is, before anything opens it.
+    """
+    from moth.io import kind_of
+
     if path is None or str(path) == "":
         raise ValueError(f"{name}: expected a path to an existing {kind}, got an empty path")
     p = pathlib.Path(path)
-    if not p.exists():
+    what = kind_of(p, follow=True)
+    if what is None:
         raise FileNotFoundError(f"{name}: {p} does not exist; expected an existing {kind}")
-    if kind == "file" and not p.is_file():
-        raise ValueError(f"{name}: {p} is a folder; expected a file")
-    if kind == "folder" and not p.is_dir():
-        raise ValueError(f"{name}: {p} is a file; expected a folder")
+    wanted = {"file": ("a file",), "folder": ("a folder",)}.get(kind, ("a file", "a folder"))
+    if what not in wanted:
+        raise ValueError(f"{name}: {p} is {what}; expected a {kind}")
     return p
 
 
@@ -156,12 +162,16 @@ def _writable_parent(name, p: pathlib.Path) -> None:
 
 
 def output_file(name, path) -> pathlib.Path:
-    """A file to write: not a folder, not under a file, in a writable place."""
+    """A file to write: a regular file or a new name (never a link, a device or a FIFO), not a
+    folder, not under a file, in a writable place (:func:`moth.io.check_output`)."""
+    from moth.io import check_output, kind_of
+
     if path is None or str(path) == "":
         raise ValueError(f"{name}: expected a file name such as result.nc, got an empty path")
     p = pathlib.Path(path)
-    if p.is_dir():
+    if kind_of(p) == "a folder":
         raise ValueError(f"{name}: {p} is a folder; expected a file name such as {p / 'result'}")
+    check_output(p, name)
     _writable_parent(name, p)
     if p.exists() and not os.access(p, os.W_OK):
         raise ValueError(f"{name}: {p} is not writable")
@@ -169,13 +179,18 @@ def output_file(name, path) -> pathlib.Path:
 
 
 def output_dir(name, path) -> pathlib.Path:
-    """A folder to write into: not an existing file, not under a file, in a writable place."""
+    """A folder to write into: not an existing file (or FIFO, device...), not under a file, in a
+    writable place."""
+    from moth.io import kind_of
+
     if path is None or str(path) == "":
         raise ValueError(f"{name}: expected a folder name, got an empty path")
     p = pathlib.Path(path)
-    if p.exists() and not p.is_dir():
-        raise ValueError(f"{name}: {p} is an existing file; expected a folder")
-    if p.is_dir():
+    what = kind_of(p, follow=True)
+    if what is not None and what != "a folder":
+        article = "an existing file" if what == "a file" else what
+        raise ValueError(f"{name}: {p} is {article}; expected a folder")
+    if what == "a folder":
         if not os.access(p, os.W_OK | os.X_OK):
             raise ValueError(f"{name}: {p} is not writable; expected a writable folder")
     else:

@@ -5,6 +5,8 @@ wrong type, out of range, non-finite, huge, corrupt file and wrong file kind.
 Placeholders in braces are files made by the ``files`` fixture.
 """
 
+import json
+import os
 import pathlib
 
 import numpy as np
@@ -56,6 +58,13 @@ CASES = {
         ("out under a file", ["--out", "{text}/f.nc"], "--out: {text}/f.nc is under {text}, which is a file"),
         ("out a folder", ["--out", "{dir}"], "--out: {dir} is a folder; expected a file name"),
         ("out empty", ["--out", ""], "--out: . is a folder; expected a file name"),
+        ("out a FIFO", ["--out", "{fifo}"], "--out: {fifo} is a FIFO (named pipe); expected a regular file"),
+        ("out a link", ["--out", "{link}"], "--out: {link} is a symbolic link"),
+        ("params a FIFO", ["--params", "{fifo}"], "parameter file {fifo}: is a FIFO (named pipe)"),
+        ("huge mid steps", ["--mid-steps", "1000000000"], "mid_steps: expected an integer in [1, 10000]"),
+        ("huge screen steps", ["--screen-steps", BIG], "screen_steps: expected an integer in [1, 10000]"),
+        ("negative force", ["--force=-1,100"], "box.F: expected bounds within [0, 1e+06] dyn"),
+        ("huge torque", ["--tau-abdo=-1e308,1e308"], "box.tau_abdo: expected bounds within"),
     ],
     "plot": [
         ("missing", [], "the following arguments are required: file"),
@@ -65,6 +74,8 @@ CASES = {
         ("wrong kind: folder", ["{dir}"], "FILE: {dir} is a folder; expected a file"),
         ("wrong kind: NetCDF", ["{other_nc}"], "result file {other_nc} is not a moth flight file"),
         ("out under a file", ["{binary}", "--out", "{text}/x.png"], "--out: {text}/x.png is under {text}"),
+        ("a FIFO", ["{fifo}"], "FILE: {fifo} is a FIFO (named pipe); expected a file"),
+        ("out a link", ["{binary}", "--out", "{link}"], "--out: {link} is a symbolic link"),
     ],
     "modes": [
         ("missing value", ["--theta"], "--theta: expected one argument"),
@@ -86,6 +97,7 @@ CASES = {
          "--treatment: not with --recipe notebook-2022"),
         ("recipe with a plot", ["--recipe", "notebook-2022", "--plot", "{new}"],
          "--plot: not with --recipe notebook-2022"),
+        ("plot onto a FIFO", ["--plot", "{fifo}"], "--plot: {fifo} is a FIFO (named pipe); expected a folder"),
     ],
     "tracks": [
         ("missing", [], "the following arguments are required: source"),
@@ -93,8 +105,12 @@ CASES = {
         ("no such source", ["{missing}"], "SOURCE: {missing} does not exist"),
         ("likelihood range", ["{tracks}", "--likelihood", "2"], "likelihood: expected a number in [0, 1], got 2.0"),
         ("likelihood nan", ["{tracks}", "--likelihood", "nan"], "likelihood: expected a number in [0, 1], got nan"),
-        ("fps zero", ["{tracks}", "--fps", "0"], "fps: expected a number of frames/s in (0, inf), got 0.0"),
-        ("fps inf", ["{tracks}", "--fps", "inf"], "fps: expected a number of frames/s in (0, inf), got inf"),
+        ("fps zero", ["{tracks}", "--fps", "0"], "fps: expected a number of frames/s in [0.01, 1e+06], got 0.0"),
+        ("fps inf", ["{tracks}", "--fps", "inf"], "fps: expected a number of frames/s in [0.01, 1e+06], got inf"),
+        ("fps tiny", ["{tracks}", "--fps", "1e-300"], "fps: expected a number of frames/s in [0.01, 1e+06], got 1e-300"),
+        ("manifest a FIFO", ["{fifo}"], "SOURCE: {fifo} is a FIFO (named pipe); expected a folder or manifest CSV"),
+        ("manifest repeated row", ["{dup_manifest}", "--fps", "100"], "row 3: a.csv is listed again"),
+        ("manifest blank treatment", ["{blank_manifest}", "--fps", "100"], "row 3: blank treatment for b.csv"),
         ("fps wrong type", ["{tracks}", "--fps", "fast"], "--fps: invalid float value: 'fast'"),
         ("scale", ["{tracks}", "--fps", "100", "--scale", "-1"], "scale: expected a number of length per pixel in (0, inf)"),
         ("window", ["{tracks}", "--fps", "100", "--window", "0"], "window: expected an integer in [2, 1e+06], got 0"),
@@ -118,6 +134,7 @@ CASES = {
         ("out of range", ["5/3", "1/2"], "count 5/3: expected integers with 0 <= yes <= total"),
         ("non-finite", ["inf/5", "1/2"], "count 'inf/5' is not of the form YES/TOTAL"),
         ("huge", ["100000000000000000000/200000000000000000000", "1/2"], "0 < total <= 1e15"),
+        ("yates with three groups", ["1/4", "2/4", "3/4", "--yates"], "yates: Yates' continuity correction applies to two groups only, got 3"),
     ],
     "stiffness": [
         ("missing", [], "the following arguments are required: directory"),
@@ -134,6 +151,9 @@ CASES = {
         ("corrupt listing", ["{corrupt_lever}"], "{corrupt_lever}/trials.csv: not a readable trials.csv"),
         ("non-numeric trial", ["{text_lever}"], "trial_01.csv: column 'angle' holds non-numeric values"),
         ("every trial constant", ["{flat_lever}"], "0 used, 4 refused"),
+        ("trial listed twice", ["{dup_lever}"], "row 6: trial_01.csv is listed again (first on row 3)"),
+        ("trial in degrees", ["{degree_lever}"], "trial_00.csv: angle: sweeps"),
+        ("out is the input", ["{lever}", "--out", "{lever}"], "would replace the input {lever}/trials.csv"),
     ],
     "blind": [
         ("missing out", ["{videos}"], "the following arguments are required: --out"),
@@ -162,6 +182,8 @@ CASES = {
         ("blank treatment in key", ["{scores}", "{blank_key}"], "clip clip_002.mp4 has a blank treatment"),
         ("unknown clip", ["{unknown_scores}", "{key}"], "clip(s) not in the key"),
         ("score twice", ["{twice_scores}", "{key}"], "scorer 'v1' scored clip 'clip_001.mp4' twice"),
+        ("no blinding column", ["{unmarked_scores}", "{key}"], "{unmarked_scores}: no blinding column"),
+        ("scores a FIFO", ["{fifo}", "{key}"], "SCORES: {fifo} is a FIFO (named pipe); expected a file"),
     ],
     "sweep": [
         ("missing out", ["--runs", "1"], "the following arguments are required: --out"),
@@ -178,6 +200,9 @@ CASES = {
         ("groups unknown", ["--out", "{new}", "--groups", "fa-tiny"], "unknown group 'fa-tiny'"),
         ("dask", ["--out", "{new}", "--dask", "cluster"], "dask: expected 'local' or a scheduler address"),
         ("screen steps", ["--out", "{new}", "--screen-steps", "-1"], "controller.screen_steps: expected an integer in [0, 10000]"),
+        ("huge screen steps", ["--out", "{new}", "--screen-steps", "1000000000"], "controller.screen_steps: expected an integer in [0, 10000]"),
+        ("huge torque", ["--out", "{new}", "--tau-abdo=-1e308,1e308"], "box.tau_abdo: expected bounds within"),
+        ("out a FIFO", ["--out", "{fifo}"], "out: {fifo} is a FIFO (named pipe); expected a folder"),
         ("out a file", ["--out", "{text}"], "out: {text} is an existing file; expected a folder"),
         ("out under a file", ["--out", "{text}/study"], "out: {text}/study is under {text}, which is a file"),
     ],
@@ -188,6 +213,10 @@ CASES = {
         ("wrong kind", ["{text}"], "DIR: {text} is a file; expected a folder"),
         ("not a study", ["{dir}"], "manifest.json does not exist: not a study folder"),
         ("corrupt manifest", ["{corrupt_study}"], "{corrupt_study}/manifest.json: unreadable manifest"),
+        ("manifest value of the wrong type", ["{typed_study}"],
+         "{typed_study}/manifest.json: options.runs: expected an integer, got 'two'"),
+        ("history of the wrong type", ["{history_study}"],
+         "{history_study}/manifest.json: history[0].wall_time_s: expected a number, got '1 h'"),
         ("alpha range", ["{dir}", "--alpha", "2"], "alpha: expected a number in (0, 1), got 2.0"),
         ("alpha nan", ["{dir}", "--alpha", "nan"], "alpha: expected a number in (0, 1), got nan"),
         ("alpha wrong type", ["{dir}", "--alpha", "small"], "--alpha: invalid float value"),
@@ -219,10 +248,12 @@ def _blinded(root):
     unknown.loc[0, "clip"] = "clip_999.mp4"
     unknown.to_csv(root / "unknown_scores.csv", index=False)
     pd.concat([sheet, sheet.iloc[:1]]).to_csv(root / "twice_scores.csv", index=False)
+    sheet.drop(columns="blinding").to_csv(root / "unmarked_scores.csv", index=False)
     return {"videos": root / "v", "key": res.key_path, "scores": root / "scores.csv",
             "other_key": other, "edited_key": root / "edited_key.csv",
             "dup_key": root / "dup_key.csv", "blank_key": root / "blank_key.csv",
-            "unknown_scores": root / "unknown_scores.csv", "twice_scores": root / "twice_scores.csv"}
+            "unknown_scores": root / "unknown_scores.csv", "twice_scores": root / "twice_scores.csv",
+            "unmarked_scores": root / "unmarked_scores.csv"}
 
 
 @pytest.fixture(scope="module")
@@ -287,6 +318,30 @@ def files(tmp_path_factory):
     (root / "corrupt_study").mkdir()
     (root / "corrupt_study" / "manifest.json").write_text("{not json")
     f["corrupt_study"] = root / "corrupt_study"
+    for name, manifest in (("typed_study", {"options": {"runs": "two"}}),
+                           ("history_study", {"history": [{"wall_time_s": "1 h"}]})):
+        (root / name).mkdir()
+        (root / name / "manifest.json").write_text(json.dumps({"format": "moth-sweep/1", **manifest}))
+        f[name] = root / name
+    f["fifo"] = root / "pipe"
+    os.mkfifo(f["fifo"])
+    f["link"] = root / "link.out"
+    f["link"].symlink_to(root / "nowhere")  # dangling: writing it would create a file elsewhere
+    for name, rows in (("dup_manifest", "a.csv,x\na.csv,y\n"), ("blank_manifest", "a.csv,x\nb.csv,\n")):
+        (root / name).mkdir()
+        for track in ("a.csv", "b.csv"):
+            write_dlc(root / name / track, {"head": (random_walk(60, 4), np.ones(60))})
+        (root / name / "m.csv").write_text("file,treatment\n" + rows)
+        f[name] = root / name / "m.csv"
+    write_trials(root / "dup_lever", [1, 5, 10, 20], duration=2.0)
+    listing = pd.read_csv(root / "dup_lever" / "trials.csv")
+    pd.concat([listing, listing.iloc[[1]]]).to_csv(root / "dup_lever" / "trials.csv", index=False)
+    f["dup_lever"] = root / "dup_lever"
+    write_trials(root / "degree_lever", [1, 5, 10, 20], duration=2.0)
+    trial = pd.read_csv(root / "degree_lever" / "trial_00.csv")
+    trial["angle"] = np.degrees(trial["angle"])
+    trial.to_csv(root / "degree_lever" / "trial_00.csv", index=False)
+    f["degree_lever"] = root / "degree_lever"
     return {k: str(v) for k, v in f.items()}
 
 

@@ -101,7 +101,8 @@ def scored(tmp_path, yes_clips_per_scorer):
     rows = []
     for scorer, chosen in yes_clips_per_scorer.items():
         for clip, original in zip(key["clip"], key["original"]):
-            rows.append({"clip": clip, "scorer": scorer, "score": "yes" if chosen(original) else "no"})
+            rows.append({"clip": clip, "scorer": scorer, "score": "yes" if chosen(original) else "no",
+                         "blinding": res.blinding})
     return res, key, pd.DataFrame(rows)
 
 
@@ -123,6 +124,7 @@ def test_unblind_tallies_and_tests(tmp_path):
     assert out.unscored == []
 
     wide = scores.pivot(index="clip", columns="scorer", values="score").reset_index()
+    wide["blinding"] = res.blinding  # as the scoring sheets carry it
     wide.loc[wide["clip"] == key["clip"][0], "s3"] = ""  # one blank: unscored, skipped
     wide.to_csv(tmp_path / "wide.csv", index=False)
     out2 = unblind(tmp_path / "wide.csv", res.key_path)

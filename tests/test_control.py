@@ -93,7 +93,8 @@ def test_screening_divergence_is_recorded_per_replan(monkeypatch):
 
 
 def test_all_samples_diverging_raises_with_the_flight_so_far():
-    box = ControlBox(F=(1e307, 1e308), tau_abdo=(1e307, 1e308), tau_wing=(1e307, 1e308))
+    # the strongest box the physical ranges allow (moth.controller.boxes.BOUND_RANGES), all one-signed
+    box = ControlBox(F=(9e5, 1e6), tau_abdo=(9e7, 1e8), tau_wing=(9e7, 1e8))
     with pytest.raises(FlightError, match="diverged") as info:
         flown(params("fa"), duration=0.02, samples=10, seed=0, box=box)
     flight = info.value.flight

@@ -52,6 +52,10 @@ def run(args) -> int:
     config = configuration_from_arguments(args)
     out = pathlib.Path(args.out or f"flight-{config.group}-seed{args.seed}.nc")
     validate.output_file("--out", out)
+    if args.params is not None:
+        from moth.io import refuse_overwriting_inputs
+
+        refuse_overwriting_inputs([out], [args.params])
     if args.threads is not None:
         validate.integer("--threads", args.threads, low=1, high=numba.config.NUMBA_NUM_THREADS)
         integrate.set_threads(args.threads)

@@ -20,11 +20,12 @@ def add_arguments(p):
 def run(args) -> int:
     from moth import validate
     from moth.flight import load_flight
-    from moth.io import atomic_write
+    from moth.io import atomic_write, refuse_overwriting_inputs
     from moth.plots import flight_panels
 
     validate.input_path("FILE", args.file)
     out = validate.output_file("--out", args.out or args.file.with_suffix(".png"))
+    refuse_overwriting_inputs([out], [args.file])
     flight = load_flight(args.file)
     fig = flight_panels(flight)
     atomic_write(out, lambda tmp: fig.savefig(tmp, dpi=120, format="png"))

@@ -34,10 +34,11 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     import json
+    from pathlib import Path
 
     from moth import validate
     from moth.experiment.stiffness import ABDOMEN_INERTIA, analyse_directory, plot_fit, summarise
-    from moth.io import output_folder
+    from moth.io import output_folder, refuse_overwriting_inputs
 
     validate.input_path("DIR", args.directory, kind="folder")
     inertia = ABDOMEN_INERTIA if args.inertia is None else validate.number(
@@ -48,7 +49,11 @@ def run(args) -> int:
     table, fit = analyse_directory(args.directory, inertia=inertia, degree=degree)
     result = summarise(table, fit, inertia, degree)
     if args.out is not None:
-        with output_folder(args.out) as tmp:
+        names = ("trials.csv", "fit.json", "kappa.png")
+        inputs = [Path(args.directory) / "trials.csv",
+                  *(Path(args.directory) / str(f) for f in table["file"])]
+        refuse_overwriting_inputs([Path(args.out) / n for n in names], inputs)
+        with output_folder(args.out, "stiffness", names) as tmp:
             table.to_csv(tmp / "trials.csv", index=False)
             (tmp / "fit.json").write_text(json.dumps(result, indent=2))
             plot_fit(table, fit).savefig(tmp / "kappa.png", dpi=120)

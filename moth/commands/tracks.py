@@ -60,7 +60,8 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     from moth import validate
-    from moth.experiment.compare import compare_tracks, write_outputs
+    from moth.experiment.compare import OUTPUT_FILES, compare_tracks, write_outputs
+    from moth.io import refuse_overwriting_inputs
 
     out = validate.output_dir("--out", args.out)
     res = compare_tracks(args.source, bodypart=args.bodypart, individual=args.individual,
@@ -69,6 +70,8 @@ def run(args) -> int:
                          max_gap=args.max_gap, smooth=args.smooth,
                          smooth_window=args.smooth_window, polyorder=args.polyorder,
                          strict=args.strict)
+    inputs = [args.source, *res.table["file"], *res.skipped["file"]]
+    refuse_overwriting_inputs([out / n for n in OUTPUT_FILES], inputs)
     write_outputs(res, out)
     print(f"{len(res.table)} tracks analysed, {len(res.skipped)} skipped, in {len(res.groups)} "
           f"group(s); metrics -> {out / 'metrics.csv'}")

@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-__all__ = ["PRESETS", "ControlBox", "control_box"]
+__all__ = ["ALPHA_SPAN_MAX", "BOUND_RANGES", "PRESETS", "ControlBox", "control_box"]
 
 #: Bounds of the named control boxes (docs/decisions.md §D7): F [dyn], α [rad], torques [dyn·cm].
 _PRESET_BOUNDS = {
@@ -22,6 +22,15 @@ _PRESET_BOUNDS = {
                      "tau_abdo": (-1e6, 1e6), "tau_wing": (-1e5, 1e5)},
 }
 _BOUNDS = ("F", "alpha", "tau_abdo", "tau_wing")
+
+#: The physical range every bound of a box must lie in, by control, with its unit: the wing
+#: force is a magnitude (≥ 0) of at most 1e6 dyn (10 N, about 600 times the moth's weight and
+#: 22 times the presets' 44 300 dyn); α an angle within one turn either side of the
+#: head-thorax axis; each torque at most 1e8 dyn·cm (100 times the largest preset's) either way.
+BOUND_RANGES = {"F": (0.0, 1e6, "dyn"), "alpha": (-2 * math.pi, 2 * math.pi, "rad"),
+                "tau_abdo": (-1e8, 1e8, "dyn cm"), "tau_wing": (-1e8, 1e8, "dyn cm")}
+#: Widest α range [rad]: one full turn (a wider one draws some directions twice as often).
+ALPHA_SPAN_MAX = 2 * math.pi
 
 
 @dataclasses.dataclass(frozen=True)
@@ -67,6 +76,14 @@ class ControlBox:
                 f"τ_wing [{b['tau_wing'][0]:g}, {b['tau_wing'][1]:g}] dyn·cm)")
 
     def validated(self) -> ControlBox:
+        """This box, if every bound is a finite (low, high) pair with low < high within its
+        physical range (:data:`BOUND_RANGES`, α spanning at most :data:`ALPHA_SPAN_MAX`).
+
+        Raises
+        ------
+        ValueError
+            Naming the bound: ``"box.F: expected bounds within [0, 1e+06] dyn, got (-5, 100)"``.
+        """
         for name in _BOUNDS:
             lo_hi = getattr(self, name)
             try:
@@ -77,6 +94,14 @@ class ControlBox:
                 raise ValueError(f"box.{name}: expected finite bounds, got {lo_hi!r}")
             if not hi > lo:
                 raise ValueError(f"box.{name}: empty range ({lo}, {hi}); expected low < high")
+            low, high, unit = BOUND_RANGES[name]
+            if lo < low or hi > high:
+                raise ValueError(f"box.{name}: expected bounds within [{low:g}, {high:g}] {unit}, "
+                                 f"got ({lo:g}, {hi:g})")
+        lo, hi = (float(v) for v in self.alpha)
+        if hi - lo > ALPHA_SPAN_MAX * (1 + 1e-12):
+            raise ValueError(f"box.alpha: the range ({lo:g}, {hi:g}) spans {hi - lo:g} rad; expected "
+                             "at most one turn (2π rad)")
         return self
 
 

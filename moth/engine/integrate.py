@@ -243,5 +243,20 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
     return Rollout(end, at, ok, err, nst)
 
 
-if os.environ.get("MOTH_THREADS"):
-    set_threads(int(os.environ["MOTH_THREADS"]))
+def _threads_from_environment() -> None:
+    """Apply ``MOTH_THREADS`` (numba threads), refusing a value that is not a thread count."""
+    text = os.environ.get("MOTH_THREADS", "").strip()
+    if not text:
+        return
+    top = nb.config.NUMBA_NUM_THREADS
+    try:
+        n = int(text)
+    except ValueError:
+        n = None
+    if n is None or not 1 <= n <= top:
+        raise ValueError(f"MOTH_THREADS (environment): expected an integer in [1, {top}], "
+                         f"got {text!r}")
+    set_threads(n)
+
+
+_threads_from_environment()

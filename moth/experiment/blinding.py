@@ -21,15 +21,16 @@ scorers. An existing key is never overwritten.
 The blinding identifier (:func:`blinding_id`) is a hash of the seed and the
 clip list (neutral name, original, treatment); it tells one blinding from
 another without revealing the seed. :func:`unblind` refuses scores whose
-identifier is not the key's, and a key whose rows no longer hash to its
-identifier (edited). Scores without a ``blinding`` column are matched on clip
-names only.
+identifier is not the key's (also scores that carry none, or a blank one on a
+scored row), and a key whose rows no longer hash to its identifier (edited).
+Only a key without an identifier (hand-made) takes scores without one.
 
 Scores for :func:`unblind`: CSV with a ``clip`` column and either a
-``score`` column (long form, one row per scorer and clip, optional
-``scorer``) or one column per scorer (wide form; a ``blinding`` column is not
-a scorer). Values yes/no, y/n, 1/0 or true/false (any case); blank cells are
-unscored and skipped.
+``score`` column (long form, one row per scorer and clip; without a ``scorer``
+column one row per clip) or one column per scorer (wide form; a ``blinding``
+column is not a scorer). Values yes/no, y/n, 1/0 or true/false (any case);
+blank cells are unscored and skipped. A scored row without its scorer, or a
+second score of one scorer (or of one anonymous row) for a clip, is refused.
 """
 
 from __future__ import annotations
@@ -98,7 +99,7 @@ def blinding_id(seed: int, plan) -> str:
 def _listing(videos_dir: Path) -> list[tuple[Path, str]]:
     manifest = videos_dir / "manifest.csv"
     if manifest.is_file():
-        with open(manifest, newline="") as fh:
+        with open(manifest, newline="", encoding="utf-8-sig") as fh:
             reader = csv.DictReader(fh)
             missing = {"file", "treatment"} - set(reader.fieldnames or ())
             if missing:
@@ -204,7 +205,7 @@ def blind(videos_dir, out_dir, seed: int | None = None, key_path=None) -> BlindR
         for name, src, treatment in plan:
             writer.writerow([name, src.relative_to(videos_dir).as_posix(), treatment, seed, ident])
     try:
-        with output_folder(out_dir, record=False) as stage:  # the clips and the sheet appear together
+        with output_folder(out_dir) as stage:  # the clips and the sheet appear together
             for name, src, _ in plan:
                 shutil.copyfile(src, stage / name)
             with open(stage / "scoresheet.csv", "w", newline="") as fh:
@@ -278,28 +279,37 @@ def _long_scores(scores_csv: Path):
                     keep_default_na=False)
     if "clip" not in df.columns:
         raise ValueError(f"{scores_csv}: no 'clip' column")
+    df = df.assign(_line=np.arange(len(df)) + 2)  # the file's line of each row (1: the header)
+    named = "scorer" in df.columns or "score" not in df.columns
     if "score" not in df.columns:  # wide form: one column per scorer
-        scorers = [c for c in df.columns if c not in ("clip", "blinding")]
+        scorers = [c for c in df.columns if c not in ("clip", "blinding", "_line")]
         if not scorers:
             raise ValueError(f"{scores_csv}: no 'score' column and no scorer columns")
-        ids = ["clip"] + (["blinding"] if "blinding" in df.columns else [])
+        ids = ["clip", "_line"] + (["blinding"] if "blinding" in df.columns else [])
         df = df.melt(id_vars=ids, value_vars=scorers, var_name="scorer", value_name="score")
-    elif "scorer" in df.columns:
-        pairs = df.loc[df["scorer"].str.strip() != "", ["clip", "scorer"]].apply(
-            lambda c: c.str.strip())
-        dup = pairs[pairs.duplicated()]
-        if len(dup):
-            r = dup.iloc[0]
-            raise ValueError(f"{scores_csv}: scorer {r['scorer']!r} scored clip {r['clip']!r} twice; "
-                             "expected one score per scorer and clip")
+    elif "scorer" not in df.columns:  # long form of one anonymous scorer: one row per clip
+        df = df.assign(scorer="")
     values = []
-    for i, (clip, value) in enumerate(zip(df["clip"], df["score"])):
+    for clip, line, value in zip(df["clip"], df["_line"], df["score"]):
         try:
             values.append(parse_score(value))
         except ValueError as exc:
-            raise ValueError(f"{scores_csv}: clip {clip!r} (row {i + 2}): {exc}") from None
-    df = df.assign(score=values, clip=df["clip"].str.strip())
-    return df[df["score"].notna()]
+            raise ValueError(f"{scores_csv}: clip {clip!r} (row {line}): {exc}") from None
+    df = df.assign(score=values, clip=df["clip"].str.strip(), scorer=df["scorer"].str.strip())
+    df = df[df["score"].notna()]
+    if named and (df["scorer"] == "").any():
+        r = df[df["scorer"] == ""].iloc[0]
+        raise ValueError(f"{scores_csv}: row {r['_line']} scores clip {r['clip']!r} without a scorer; "
+                         "expected the scorer's name in every scored row")
+    dup = df[df.duplicated(["clip", "scorer"])]
+    if len(dup):
+        r = dup.iloc[0]
+        if not named:
+            raise ValueError(f"{scores_csv}: clip {r['clip']!r} is scored again on row {r['_line']}; "
+                             "expected one row per clip, or a scorer column naming each scorer")
+        raise ValueError(f"{scores_csv}: scorer {r['scorer']!r} scored clip {r['clip']!r} twice "
+                         f"(again on row {r['_line']}); expected one score per scorer and clip")
+    return df
 
 
 def unblind(scores_csv, key_csv, yates: bool = False, fisher: bool = True) -> UnblindResult:
@@ -347,12 +357,7 @@ def unblind(scores_csv, key_csv, yates: bool = False, fisher: bool = True) -> Un
     key = read_table(key_csv, "key CSV written by moth blind", dtype=str, keep_default_na=False)
     treatment_of, ident = _check_key(key, key_csv)
     scores = _long_scores(scores_csv)
-    if "blinding" in scores.columns:
-        found = sorted(set(scores["blinding"].str.strip()) - {""})
-        if found and (ident is None or found != [ident]):
-            raise ValueError(f"{scores_csv}: scores of blinding {', '.join(found)}, but the key "
-                             f"{key_csv} is of blinding {ident or '(none recorded)'}; expected "
-                             "the key written with these scoring sheets")
+    _check_blinding(scores, scores_csv, ident, key_csv)
     unknown = sorted(set(scores["clip"]) - set(treatment_of))
     if unknown:
         raise ValueError(f"{scores_csv}: clip(s) not in the key {key_csv}: {', '.join(unknown[:5])}")
@@ -378,6 +383,33 @@ def unblind(scores_csv, key_csv, yates: bool = False, fisher: bool = True) -> Un
                     "method": method}
     unscored = sorted(set(treatment_of) - set(per_clip.index))
     return UnblindResult(tally, test, per_clip.reset_index(), rank_sum, unscored, ident)
+
+
+def _check_blinding(scores, scores_csv: Path, ident: str | None, key_csv: Path) -> None:
+    """Scores must carry their key's blinding identifier, in every scored row.
+
+    A key with an identifier (every key moth blind writes) takes only scores whose
+    ``blinding`` column holds that identifier on every scored row: scores without one
+    could be of any blinding with the same clip names, which matches clips to the
+    wrong treatments. A key without one (hand-made) takes scores without one.
+    """
+    found = (sorted(set(scores["blinding"].fillna("").astype(str).str.strip()))
+             if "blinding" in scores.columns else [])
+    if ident is None:
+        if found and found != [""]:
+            raise ValueError(f"{scores_csv}: scores of blinding {', '.join(f for f in found if f)}, "
+                             f"but the key {key_csv} records no blinding; expected the key written "
+                             "with these scoring sheets")
+        return
+    if "blinding" not in scores.columns:
+        raise ValueError(f"{scores_csv}: no blinding column, so these scores cannot be told from "
+                         f"another blinding's; expected the column blinding = {ident} of the "
+                         f"scoring sheets written with the key {key_csv}")
+    if found != [ident]:
+        shown = ", ".join(f or "(blank)" for f in found)
+        raise ValueError(f"{scores_csv}: scores of blinding {shown}, but the key {key_csv} is of "
+                         f"blinding {ident}; expected the key written with these scoring sheets "
+                         "(every scored row carrying its identifier)")
 
 
 def _check_key(key, key_csv: Path) -> tuple[dict, str | None]:

@@ -31,7 +31,7 @@ import numpy as np
 from moth.experiment.path_metrics import TORTUOSITY_WINDOW
 from moth.io import output_folder
 
-__all__ = ["METRICS", "TrackComparison", "compare_tracks", "figures", "find_tracks", "metric_column",
+__all__ = ["METRICS", "OUTPUT_FILES", "TrackComparison", "compare_tracks", "figures", "find_tracks", "metric_column",
            "rank_sum_tests", "write_outputs"]
 
 #: Metrics compared between groups, in table order.
@@ -51,6 +51,11 @@ UNITS = {"rms_velocity": "L/s", "rms_acceleration": "L/s^2", "tortuosity": "1",
          "spectral_intercept": "log10 L^2/Hz", "duration": "s"}
 
 
+#: Every file :func:`write_outputs` may write (``moth tracks --out``).
+OUTPUT_FILES = ("metrics.csv", "tests.csv", "skipped.csv", "settings.json", "tracks.png",
+                "metrics.png")
+
+
 def metric_column(metric: str, unit: str) -> str:
     """Column name with unit, e.g. ``metric_column("rms_velocity", "cm") == "rms_velocity [cm/s]"``."""
     u = UNITS.get(metric)
@@ -60,7 +65,12 @@ def metric_column(metric: str, unit: str) -> str:
 
 
 def _dlc_files(folder: Path) -> list[Path]:
-    files = sorted(p for p in folder.iterdir() if p.is_file() and p.suffix.lower() in (".h5", ".csv"))
+    """The DeepLabCut files of a folder: .h5 and .csv, not hidden, not a moth output there."""
+    from moth.io import listed_outputs
+
+    ours = listed_outputs(folder)  # a rerun into this folder never reads its own metrics.csv
+    files = sorted(p for p in folder.iterdir() if p.is_file() and p.suffix.lower() in (".h5", ".csv")
+                   and not p.name.startswith(".") and p.name not in ours)
     stems_h5 = {p.stem for p in files if p.suffix.lower() == ".h5"}
     return [p for p in files if p.suffix.lower() == ".h5" or p.stem not in stems_h5]
 
@@ -97,13 +107,10 @@ def find_tracks(source) -> list[dict]:
         missing = {"file", "treatment"} - set(man.columns)
         if missing:
             raise ValueError(f"{source}: manifest lacks column(s) {sorted(missing)}")
-        rows = []
-        for rec in man.to_dict("records"):
-            rec["file"] = source.parent / str(rec["file"])
-            rec["treatment"] = str(rec["treatment"])
-            rows.append(rec)
+        rows = _manifest_rows(source, man)
     else:
-        subs = sorted(d for d in source.iterdir() if d.is_dir() and _dlc_files(d))
+        subs = sorted(d for d in source.iterdir()
+                      if d.is_dir() and not d.name.startswith(".") and _dlc_files(d))
         if subs:
             rows = [{"file": f, "treatment": d.name} for d in subs for f in _dlc_files(d)]
         else:
@@ -111,6 +118,50 @@ def find_tracks(source) -> list[dict]:
     if not rows:
         raise ValueError(f"{source}: no DeepLabCut .h5/.csv tracks found")
     return rows
+
+
+def _manifest_rows(source: Path, man) -> list[dict]:
+    """The rows of a track manifest; refused (naming the row and the field): a blank ``file``
+    or ``treatment``, a file listed twice (also under two treatments: a track is counted
+    once), a per-track ``fps`` out of range."""
+    from moth import validate
+    from moth.experiment.tracks import FPS_RANGE
+
+    rows, seen = [], {}
+    for i, rec in enumerate(man.to_dict("records"), start=2):  # line 1 is the header
+        where = f"{source}: row {i}"
+        name, treatment = (_cell(rec.get(k)) for k in ("file", "treatment"))
+        if not name:
+            raise ValueError(f"{where}: blank file; expected a track path relative to the manifest")
+        if not treatment:
+            raise ValueError(f"{where}: blank treatment for {name}; expected one per track")
+        path = source.parent / name
+        key = str(path.resolve())
+        if key in seen:
+            first, other = seen[key]
+            also = "" if other == treatment else f" (under {other!r} and {treatment!r})"
+            raise ValueError(f"{where}: {name} is listed again{also}, first on row {first}; "
+                             "expected each track once")
+        seen[key] = (i, treatment)
+        if _given(rec, "fps"):
+            try:
+                fps = float(rec["fps"])
+            except (TypeError, ValueError):
+                raise ValueError(f"{where}: fps: expected a number of frames/s, got "
+                                 f"{rec['fps']!r}") from None
+            validate.number(f"{where}: fps", fps, low=FPS_RANGE[0], high=FPS_RANGE[1],
+                            unit="frames/s")
+        rows.append({**rec, "file": path, "treatment": treatment})
+    return rows
+
+
+def _cell(value) -> str:
+    """A manifest cell as stripped text; NaN and None (an empty cell) as ""."""
+    import pandas as pd
+
+    if value is None or (isinstance(value, float) and pd.isna(value)):
+        return ""
+    return str(value).strip()
 
 
 def rank_sum_tests(table, groups):
@@ -219,11 +270,11 @@ def compare_tracks(source, bodypart: str = "head", individual: str | None = None
     import pandas as pd
 
     from moth import validate
-    from moth.experiment.tracks import SMOOTHING, clean, load_dlc
+    from moth.experiment.tracks import FPS_RANGE, SMOOTHING, clean, load_dlc
 
     validate.number("likelihood", likelihood, low=0, high=1)
     if fps is not None:
-        validate.number("fps", fps, low=0, low_open=True, unit="frames/s")
+        validate.number("fps", fps, low=FPS_RANGE[0], high=FPS_RANGE[1], unit="frames/s")
     if scale is not None:
         validate.number("scale", scale, low=0, low_open=True, unit="length per pixel")
     validate.integer("window", window, low=2, high=10**6)
@@ -382,7 +433,7 @@ def write_outputs(result: TrackComparison, out) -> list[Path]:
 
     out = Path(out)
     names = []
-    with output_folder(out) as stage:
+    with output_folder(out, "tracks", OUTPUT_FILES) as stage:
         names.append("metrics.csv")
         result.table.to_csv(stage / names[-1], index=False)
         if result.tests is not None:

@@ -142,8 +142,8 @@ def incidence(counts, yates: bool = False, fisher: bool = False) -> IncidenceRes
     counts : sequence of (int, int)
         ``(yes, total)`` per group, e.g. ``[(7, 40), (18, 37)]``.
     yates : bool
-        Apply Yates' continuity correction (2 x 2 only). Default False, as in
-        the paper.
+        Apply Yates' continuity correction (2 x 2 only: with more groups it is refused,
+        not silently skipped). Default False, as in the paper.
     fisher : bool
         Also compute Fisher's exact test (2 x 2 only).
 
@@ -154,7 +154,7 @@ def incidence(counts, yates: bool = False, fisher: bool = False) -> IncidenceRes
     Raises
     ------
     ValueError
-        Fewer than two groups, counts that are not integers with
+        Fewer than two groups, ``yates`` with more than two, counts that are not integers with
         ``0 <= yes <= total``, an empty group, or a column of zeros (every
         trial yes, or none: the test is undefined).
 
@@ -191,6 +191,9 @@ def incidence(counts, yates: bool = False, fisher: bool = False) -> IncidenceRes
     if len(rows) < 2:
         raise ValueError(f"need at least two groups, got {len(rows)}")
     table = np.array(rows, dtype=np.int64)
+    if yates and len(rows) != 2:
+        raise ValueError(f"yates: Yates' continuity correction applies to two groups only, got "
+                         f"{len(rows)}; expected two counts (or no --yates)")
     if (table.sum(axis=0) == 0).any():
         raise ValueError("every trial has the same outcome; the chi-squared test is undefined")
     chi2, p, df, _ = chi2_contingency(table, correction=yates)

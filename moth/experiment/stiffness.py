@@ -18,9 +18,16 @@ eta in dyn*cm*s/rad (= g*cm^2/s).
 Directory form read by :func:`load_directory`::
 
     DIR/trials.csv     one row per trial: file, frequency_hz
-                       [, amplitude, specimen, group, ...any other columns]
+                       [, sampling_hz, amplitude, specimen, group, ...any other columns]
     DIR/<file>         one CSV per trial with columns time (s),
                        angle (rad), torque (dyn*cm)
+
+Each trial file is listed once; with a ``specimen`` column every trial names its
+specimen. A recording whose units are not these is refused, naming the file
+(:func:`check_units`): time in ms shows as a sampling rate that is not the declared
+``sampling_hz`` (when given), as fewer than :data:`SAMPLES_PER_CYCLE_MIN` samples per
+driving cycle, or as a recording longer than :data:`RECORDING_MAX`; an angle in
+degrees shows as a sweep wider than :data:`SWEEP_MAX` (peak to peak).
 """
 
 from __future__ import annotations
@@ -36,11 +43,15 @@ from moth.model import spheroid_inertia, spheroid_mass
 __all__ = [
     "ABDOMEN_INERTIA",
     "PAPER_FREQUENCIES",
+    "RECORDING_MAX",
+    "SAMPLES_PER_CYCLE_MIN",
     "SNR_MIN",
+    "SWEEP_MAX",
     "KappaFit",
     "TrialRefused",
     "abdomen_inertia",
     "analyse_directory",
+    "check_units",
     "estimate",
     "fit_kappa",
     "fit_per_specimen",
@@ -56,6 +67,17 @@ PAPER_FREQUENCIES = (0.2, 1.0, 5.0, 10.0, 20.0)
 #: driving frequency carries at least SNR_MIN times the power of the rest of the signal
 #: (noise, harmonics, drift): 10, i.e. 10 dB.
 SNR_MIN = 10.0
+
+
+#: Fewest samples per driving cycle of a trial: 4 (twice Nyquist's 2; the paper's fastest
+#: trials, 20 Hz at 1 kHz, have 50).
+SAMPLES_PER_CYCLE_MIN = 4
+#: Longest trial recording [s]: an hour (the paper's last 15 s).
+RECORDING_MAX = 3600.0
+#: Widest angle sweep, peak to peak [rad]: π (half a turn; the paper's widest is 24.41°, 0.43 rad).
+SWEEP_MAX = math.pi
+#: How far the sampling rate of the time column may be from a declared ``sampling_hz``.
+SAMPLING_TOLERANCE = 0.01
 
 
 class TrialRefused(ValueError):
@@ -391,9 +413,27 @@ def load_directory(directory):
         raise ValueError(f"{listing}: missing column(s) {sorted(missing)}")
     if meta.empty:
         raise ValueError(f"{listing}: lists no trials")
-    trials = []
-    for row in meta.to_dict("records"):
-        path = directory / str(row["file"])
+    trials, seen = [], {}
+    for line, row in enumerate(meta.to_dict("records"), start=2):
+        name = "" if _blank(row["file"]) else str(row["file"]).strip()
+        if not name:
+            raise ValueError(f"{listing}: row {line}: blank file; expected a trial CSV name")
+        path = directory / name
+        if "specimen" in row and _blank(row["specimen"]):
+            raise ValueError(f"{listing}: row {line}: blank specimen for {name}; expected every "
+                             "trial's specimen (or no specimen column)")
+        if str(path.resolve()) in seen:
+            raise ValueError(f"{listing}: row {line}: {name} is listed again (first on row "
+                             f"{seen[str(path.resolve())]}); expected each trial once")
+        seen[str(path.resolve())] = line
+        if "sampling_hz" in row:
+            try:
+                row["sampling_hz"] = float(row["sampling_hz"])
+            except (TypeError, ValueError):
+                row["sampling_hz"] = math.nan
+            if not (math.isfinite(row["sampling_hz"]) and row["sampling_hz"] > 0):
+                raise ValueError(f"{listing}: row {line}: sampling_hz of {name}: expected a "
+                                 f"positive number of Hz, got {row['sampling_hz']!r}")
         if not path.is_file():
             raise FileNotFoundError(f"{path}: listed in {listing} but not found")
         data = read_table(path, "trial CSV (columns time, angle, torque)")
@@ -406,6 +446,47 @@ def load_directory(directory):
             raise ValueError(f"{listing}: frequency_hz of {row['file']} is not a number") from None
         trials.append((dict(row, path=path), data))
     return trials
+
+
+def check_units(t, angle, frequency: float, sampling_hz: float | None = None) -> None:
+    """Refuse a recording whose time is not in s or whose angle is not in rad.
+
+    Parameters
+    ----------
+    t : array (n,)
+        Sample times, strictly increasing.
+    angle : array (n,)
+        Abdomen angle.
+    frequency : float
+        Driving frequency [Hz].
+    sampling_hz : float, optional
+        The declared sampling rate [Hz] (``trials.csv`` column ``sampling_hz``).
+
+    Raises
+    ------
+    ValueError
+        Naming the column: ``"time: ... expected time in seconds (not ms)"`` or
+        ``"angle: ... expected radians (not degrees)"``.
+    """
+    t, angle = np.asarray(t, float), np.asarray(angle, float)
+    if t.size < 2 or not np.all(np.diff(t) > 0):
+        return  # estimate() names it
+    rate = 1.0 / float(np.median(np.diff(t)))
+    span = float(t[-1] - t[0])
+    if sampling_hz is not None and abs(rate / sampling_hz - 1) > SAMPLING_TOLERANCE:
+        raise ValueError(f"time: {rate:.6g} samples per unit of time, but sampling_hz is "
+                         f"{sampling_hz:g}; expected time in seconds (not ms)")
+    if rate < SAMPLES_PER_CYCLE_MIN * frequency:
+        raise ValueError(f"time: {rate:.6g} samples per unit of time is fewer than "
+                         f"{SAMPLES_PER_CYCLE_MIN} per cycle at {frequency:g} Hz; expected time in "
+                         "seconds (not ms)")
+    if span > RECORDING_MAX:
+        raise ValueError(f"time: the recording spans {span:.6g} units of time, more than "
+                         f"{RECORDING_MAX:g} s; expected time in seconds (not ms)")
+    sweep = float(np.ptp(angle))
+    if sweep > SWEEP_MAX:
+        raise ValueError(f"angle: sweeps {sweep:.6g} peak to peak, more than π rad (half a turn); "
+                         "expected radians (not degrees)")
 
 
 def analyse_directory(directory, inertia: float = ABDOMEN_INERTIA, degree: int = 2):
@@ -443,13 +524,10 @@ def analyse_directory(directory, inertia: float = ABDOMEN_INERTIA, degree: int =
     for meta, data in load_directory(directory):
         row = {k: v for k, v in meta.items() if k != "path"}
         try:
-            kappa, eta = estimate(
-                _column(data, "time", meta["path"]),
-                _column(data, "angle", meta["path"]),
-                _column(data, "torque", meta["path"]),
-                meta["frequency_hz"],
-                inertia,
-            )
+            t, angle = _column(data, "time", meta["path"]), _column(data, "angle", meta["path"])
+            check_units(t, angle, meta["frequency_hz"], meta.get("sampling_hz"))
+            kappa, eta = estimate(t, angle, _column(data, "torque", meta["path"]),
+                                  meta["frequency_hz"], inertia)
         except TrialRefused as exc:
             rows.append(dict(row, kappa=np.nan, eta=np.nan, used=False, refused=str(exc)))
             continue
@@ -466,6 +544,11 @@ def analyse_directory(directory, inertia: float = ABDOMEN_INERTIA, degree: int =
         note = f" ({len(used)} used, {len(refused)} refused: {why})" if len(refused) else ""
         raise ValueError(f"{Path(directory) / 'trials.csv'}: {exc}{note}") from None
     return table, fit
+
+
+def _blank(value) -> bool:
+    """A listing cell that is empty (NaN as pandas reads it) or only spaces."""
+    return value is None or (isinstance(value, float) and math.isnan(value)) or not str(value).strip()
 
 
 def _column(data, name: str, path) -> np.ndarray:

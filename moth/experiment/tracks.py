@@ -37,11 +37,14 @@ from moth.experiment.path_metrics import (
 )
 
 __all__ = [
+    "FPS_RANGE",
+    "MAX_FRAMES",
     "SMOOTHING",
     "TORTUOSITY_WINDOW",
     "SpectrumResult",
     "Track",
     "box_dimension",
+    "check_h5",
     "clean",
     "dlc_metadata_fps",
     "duration",
@@ -112,9 +115,17 @@ _HEADER_ROWS = {
 }
 
 
-def _check_csv_header(path: Path) -> None:
-    """Raise ValueError naming ``path`` unless it has a DeepLabCut header."""
-    with open(path, newline="") as fh:
+#: Frame rates accepted [frames/s], from a flag, a manifest or DeepLabCut's metadata: from a
+#: frame a minute and a half (time lapse) to a million frames/s (the fastest cameras).
+FPS_RANGE = (0.01, 1e6)
+#: Most frames a track may span (its first to its last frame number): 10⁷ frames, 28 h at 100
+#: frames/s; a larger span is a corrupt frame index, not a flight.
+MAX_FRAMES = 10**7
+
+
+def _check_csv_header(path: Path) -> int:
+    """The number of header rows (3 or 4) of a DeepLabCut CSV; ValueError naming ``path`` else."""
+    with open(path, newline="", encoding="utf-8-sig") as fh:  # -sig: a byte-order mark is dropped
         rows = [row for _, row in zip(range(4), csv.reader(fh))]
     firsts = tuple(r[0].strip().lower() if r else "" for r in rows)
     if firsts[:1] != ("scorer",):
@@ -137,6 +148,64 @@ def _check_csv_header(path: Path) -> None:
             f"{path}: malformed DeepLabCut header: the 'coords' row must repeat "
             f"x, y, likelihood; found {coords[:6]}..."
         )
+    return kind
+
+
+def _read_dlc(path: Path):
+    """The DeepLabCut DataFrame of a ``.csv`` or ``.h5`` file, one row per frame in frame order.
+
+    A CSV's header is checked first; an ``.h5`` is inspected (:func:`check_h5`) before
+    pandas reads it. The row index is the frame number (:func:`_by_frame`).
+    """
+    import pandas as pd
+
+    if path.suffix.lower() == ".csv":
+        kind = _check_csv_header(path)
+        # as movement reads it: the index is set after reading (a first row "0,,,," would
+        # otherwise be taken for the index's name)
+        df = pd.read_csv(path, header=list(range(kind)), encoding="utf-8-sig")
+        df = df.set_index(df.columns[0])
+        df.index.name = None
+        df.columns = pd.MultiIndex.from_tuples(df.columns, names=list(_HEADER_ROWS[kind]))
+    else:
+        check_h5(path)
+        df = pd.read_hdf(path, key="df_with_missing")
+        if not isinstance(df, pd.DataFrame):
+            raise ValueError(f"{path}: malformed DeepLabCut file: df_with_missing is not a table")
+    return _by_frame(df, path)
+
+
+def _by_frame(df, path: Path):
+    """``df`` with its rows in frame order, one row per frame from the first to the last.
+
+    The row index must hold frame numbers (integers ≥ 0), each once; rows out of order
+    are put in order, and a frame missing between the first and the last becomes a row
+    of NaN (a missing point), so that row k is always frame first + k.
+    """
+    import pandas as pd
+
+    index = pd.Index(df.index)
+    frames = pd.to_numeric(pd.Series(index, dtype=object), errors="coerce").to_numpy(float)
+    bad = ~np.isfinite(frames) | (frames < 0) | (frames != np.round(frames))
+    if bad.any():
+        raise ValueError(f"{path}: frame index (first column) holds {index[int(np.argmax(bad))]!r} "
+                         "at data row {}; expected frame numbers 0, 1, 2, ...".format(
+                             int(np.argmax(bad)) + 1))
+    frames = frames.astype(np.int64)
+    dup = pd.Series(frames).duplicated()
+    if dup.any():
+        raise ValueError(f"{path}: frame {frames[int(np.argmax(dup))]} appears more than once; "
+                         "expected each frame once")
+    order = np.argsort(frames, kind="stable")
+    df, frames = df.iloc[order], frames[order]
+    if not len(frames):
+        return df
+    span = int(frames[-1] - frames[0]) + 1
+    if span > MAX_FRAMES:
+        raise ValueError(f"{path}: frames {frames[0]} to {frames[-1]} span {span} frames; expected "
+                         f"at most {MAX_FRAMES} (a corrupt frame index?)")
+    full = np.arange(frames[0], frames[-1] + 1)
+    return df.set_axis(frames, axis=0).reindex(full)
 
 
 class _PlainUnpickler(pickle.Unpickler):
@@ -171,7 +240,89 @@ def dlc_metadata_fps(path) -> float | None:
     except (OSError, pickle.UnpicklingError, EOFError, KeyError, TypeError, ValueError,
             AttributeError, IndexError):
         return None
-    return fps if np.isfinite(fps) and fps > 0 else None
+    if not np.isfinite(fps) or fps <= 0:
+        return None
+    if not FPS_RANGE[0] <= fps <= FPS_RANGE[1]:
+        raise ValueError(f"{meta}: fps {fps!r} is out of range; expected a frame rate in "
+                         f"[{FPS_RANGE[0]:g}, {FPS_RANGE[1]:g}] frames/s (or give --fps)")
+    return fps
+
+
+class _Refused(ValueError):
+    """A file refused before it is read (:func:`check_h5`)."""
+
+
+#: The pickle opcodes that import or call something (a plain-data pickle has none of them).
+_CODE_OPCODES = {"GLOBAL", "STACK_GLOBAL", "INST", "OBJ", "REDUCE", "NEWOBJ", "NEWOBJ_EX", "BUILD",
+                 "EXT1", "EXT2", "EXT4", "PERSID", "BINPERSID"}
+
+
+def _pickle_runs_code(data: bytes) -> bool:
+    """Whether unpickling ``data`` would import or call anything (read, never unpickled)."""
+    import pickletools
+
+    try:
+        for op, _, _ in pickletools.genops(data):
+            if op.name in _CODE_OPCODES:
+                return True
+    except Exception:  # noqa: BLE001 - not a pickle past this point: unpickling stops there too
+        return False
+    return False
+
+
+def check_h5(path) -> None:
+    """Refuse an HDF5 file whose reading by pandas/PyTables would unpickle code.
+
+    DeepLabCut ``.h5`` files are pandas HDFStores: PyTables unpickles every attribute
+    that looks like a pickle and every object column (a ``VLArray`` of pickles) when
+    pandas reads them. Before anything reads the file with pandas, it is inspected with
+    h5py (which never unpickles): an object column, an attribute whose pickle imports
+    or calls anything (a plain-data pickle of lists, dicts and strings, as pandas
+    writes, is fine) or a link to another file is refused.
+
+    Raises
+    ------
+    ValueError
+        ``"{path}: refused: ... (unpickling it could run code); expected a DeepLabCut
+        .h5 of numbers"``, naming the node.
+    """
+    import h5py
+
+    def refuse(node, why):
+        raise _Refused(f"{path}: refused: {node} {why} (reading it would unpickle it, which can "
+                         "run code); expected a DeepLabCut .h5 of numbers")
+
+    def attrs_of(name, obj):
+        for key in obj.attrs:
+            try:
+                value = obj.attrs[key]
+            except (OSError, TypeError, ValueError):
+                continue  # h5py cannot read it: nor can PyTables unpickle it
+            if isinstance(value, np.ndarray) and value.shape == ():
+                value = value[()]
+            if isinstance(value, str):
+                value = value.encode("utf-8", "surrogateescape")
+            if isinstance(value, (bytes, np.bytes_)) and bytes(value).endswith(b".") \
+                    and _pickle_runs_code(bytes(value)):
+                refuse(f"attribute {key!r} of /{name}", "holds a pickled object")
+            if key == "PSEUDOATOM" and isinstance(value, (bytes, np.bytes_)) \
+                    and bytes(value) == b"object":
+                refuse(f"/{name}", "is a column of pickled objects")
+
+    try:
+        with h5py.File(path, "r") as fh:
+            attrs_of("", fh)
+            links = []
+            fh.visititems_links(lambda name, link: links.append(name)
+                                if isinstance(link, h5py.ExternalLink) else None)
+            if links:
+                refuse(f"/{links[0]}", "is a link to another file")
+            fh.visititems(attrs_of)
+    except _Refused:
+        raise
+    except Exception as exc:  # noqa: BLE001 - h5py raises many kinds for a damaged file
+        raise ValueError(f"{path}: malformed DeepLabCut file ({type(exc).__name__}: "
+                         f"{' '.join(str(exc).split())})") from None
 
 
 def load_dlc(
@@ -221,9 +372,13 @@ def load_dlc(
 
     Notes
     -----
-    Parsing is delegated to :func:`movement.io.load_poses.from_dlc_file` and
-    masking to :func:`movement.filtering.filter_by_confidence`; the CSV header
-    is checked here first so that a malformed file gets a message naming it.
+    The file is read here (:func:`_read_dlc`: a CSV's header is checked first, an
+    ``.h5`` is inspected with h5py and refused if reading it would unpickle code,
+    :func:`check_h5`), its rows put in frame order by the frame index (each frame
+    once; a frame missing between the first and the last is a missing point), then
+    converted by :func:`movement.io.load_poses.from_dlc_style_df` and masked by
+    :func:`movement.filtering.filter_by_confidence`. Likelihoods outside [0, 1] are
+    refused.
     A point is missing (NaN in both x and y) when either coordinate or its
     likelihood is NaN or the likelihood is below the threshold.
     """
@@ -239,19 +394,21 @@ def load_dlc(
     if scale is not None:
         scale = validate.number("scale", scale, low=0, low_open=True, unit="cm per pixel")
     if fps is not None:
-        fps = validate.number("fps", fps, low=0, low_open=True, unit="frames/s")
-    if suffix == ".csv":
-        _check_csv_header(path)
-
+        fps = validate.number("fps", fps, low=FPS_RANGE[0], high=FPS_RANGE[1], unit="frames/s")
     from movement.filtering import filter_by_confidence
     from movement.io import load_poses
 
     quiet_movement()
     try:
-        ds = load_poses.from_dlc_file(path)
+        ds = load_poses.from_dlc_style_df(_read_dlc(path))
         numeric = all(np.issubdtype(ds[v].dtype, np.number) for v in ("position", "confidence"))
-    except FileNotFoundError:
+    except (FileNotFoundError, _Refused):
         raise
+    except ValueError as exc:
+        if str(exc).startswith(f"{path}: "):  # ours: already names the file and the field
+            raise
+        raise ValueError(f"{path}: malformed DeepLabCut file "
+                         f"({type(exc).__name__}: {' '.join(str(exc).split())})") from None
     except Exception as exc:  # noqa: BLE001 - movement, pandas and h5py raise many kinds
         raise ValueError(f"{path}: malformed DeepLabCut file "
                          f"({type(exc).__name__}: {' '.join(str(exc).split())})") from None
@@ -282,6 +439,12 @@ def load_dlc(
                              f"there is no DeepLabCut {path.stem}_meta.pickle with fps beside it")
     pos = ds["position"].sel(keypoints=bodypart, individuals=ind)
     conf = ds["confidence"].sel(keypoints=bodypart, individuals=ind)
+    lk = np.asarray(conf.values, dtype=float)
+    outside = np.isfinite(lk) & ((lk < 0) | (lk > 1)) | np.isinf(lk)
+    if outside.any():
+        k = int(np.argmax(outside))
+        raise ValueError(f"{path}: likelihood of {bodypart!r} is {float(lk[k])!r} at frame "
+                         f"{int(ds['time'].values[k])}; expected values in [0, 1]")
     pos = filter_by_confidence(pos, conf, threshold=likelihood)
     xy = np.asarray(pos.transpose("time", "space").sel(space=["x", "y"]).values, dtype=float)
     xy[~np.isfinite(xy).all(axis=1)] = np.nan

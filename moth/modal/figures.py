@@ -242,17 +242,17 @@ def write_figures(lm: LinearModel, outdir, prefix: str = "", input: str = "tau_a
     list of pathlib.Path
         The files written.
     """
+    from moth.io import output_folder
+
     out = pathlib.Path(outdir)
-    out.mkdir(parents=True, exist_ok=True)
     figs = {
         "modes": plot_modes(lm),
         "poles": plot_poles(damped_modes(lm), f"poles, {lm.params.group}, thrust "
                             f"{'on' if lm.op.thrust else 'off'}"),
         "bode": plot_bode(bode(lm, input, output), lm),
     }
-    paths = []
-    for name, fig in figs.items():
-        path = out / f"{prefix}{name}.png"
-        fig.savefig(path, dpi=120)
-        paths.append(path)
-    return paths
+    names = [f"{prefix}{name}.png" for name in figs]
+    with output_folder(out, f"modes{prefix}", names) as stage:  # one set, never through a link
+        for name, fig in zip(names, figs.values()):
+            fig.savefig(stage / name, dpi=120)
+    return [out / name for name in names]

@@ -231,6 +231,10 @@ def _executor(workers: int, dask):
                                     initializer=_init_worker, initargs=(os.getpid(),))
         try:
             yield (lambda t: ex.submit(fly_task, t)), cf.as_completed
+        except KeyboardInterrupt:  # Ctrl-C or SIGTERM (moth.cli): do not wait for the flights
+            for proc in list((getattr(ex, "_processes", None) or {}).values()):
+                proc.terminate()  # no public API for this before Python 3.14
+            raise
         finally:
             ex.shutdown(wait=True, cancel_futures=True)
 
@@ -276,8 +280,10 @@ def _acquire_lock(path: pathlib.Path, out):
     Because the file is unlinked on completion, a lock taken on a file that was
     unlinked meanwhile is worthless: retry until the locked file is the one at ``path``.
     """
+    from moth.io import open_output
+
     while True:
-        lock = open(path, "a")  # noqa: SIM115 - held for the whole sweep
+        lock = open_output(path)  # never through a link, never a FIFO or device
         try:
             fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
@@ -308,9 +314,11 @@ def _prepare_out(out) -> pathlib.Path:
     out = validate.output_dir("out", out)
     try:
         (out / "flights").mkdir(parents=True, exist_ok=True)
-        probe = out / f".write-test-{os.getpid()}"
-        probe.write_bytes(b"")
-        probe.unlink()
+        import tempfile
+
+        fd, probe = tempfile.mkstemp(prefix=".write-test-", dir=out)  # a new name: no link
+        os.close(fd)
+        os.unlink(probe)
     except OSError as exc:
         raise ValueError(f"output folder {out}: not writable ({exc.strerror or exc})") from None
     return out
