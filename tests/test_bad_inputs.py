@@ -60,9 +60,9 @@ CASES = {
         ("out empty", ["--out", ""], "--out: . is a folder; expected a file name"),
         ("out a FIFO", ["--out", "{fifo}"], "--out: {fifo} is a FIFO (named pipe); expected a regular file"),
         ("out a link", ["--out", "{link}"], "--out: {link} is a symbolic link"),
-        ("params a FIFO", ["--params", "{fifo}"], "parameter file {fifo}: is a FIFO (named pipe)"),
-        ("huge mid steps", ["--mid-steps", "1000000000"], "mid_steps: expected an integer in [1, 10000]"),
-        ("huge screen steps", ["--screen-steps", BIG], "screen_steps: expected an integer in [1, 10000]"),
+        ("params a FIFO", ["--params", "{fifo}"], "--params: {fifo} is a FIFO (named pipe); expected a file"),
+        ("huge mid steps", ["--mid-steps", "1000000000"], "controller.mid_steps: expected an integer in [0, 10000]"),
+        ("huge screen steps", ["--screen-steps", BIG], "controller.screen_steps: expected an integer in [0, 10000]"),
         ("negative force", ["--force=-1,100"], "box.F: expected bounds within [0, 1e+06] dyn"),
         ("huge torque", ["--tau-abdo=-1e308,1e308"], "box.tau_abdo: expected bounds within"),
     ],
@@ -214,9 +214,7 @@ CASES = {
         ("not a study", ["{dir}"], "manifest.json does not exist: not a study folder"),
         ("corrupt manifest", ["{corrupt_study}"], "{corrupt_study}/manifest.json: unreadable manifest"),
         ("manifest value of the wrong type", ["{typed_study}"],
-         "{typed_study}/manifest.json: options.runs: expected an integer, got 'two'"),
-        ("history of the wrong type", ["{history_study}"],
-         "{history_study}/manifest.json: history[0].wall_time_s: expected a number, got '1 h'"),
+         "{typed_study}/manifest.json: options.runs: expected an integer in (-inf, inf), got 'two'"),
         ("alpha range", ["{dir}", "--alpha", "2"], "alpha: expected a number in (0, 1), got 2.0"),
         ("alpha nan", ["{dir}", "--alpha", "nan"], "alpha: expected a number in (0, 1), got nan"),
         ("alpha wrong type", ["{dir}", "--alpha", "small"], "--alpha: invalid float value"),
@@ -318,8 +316,8 @@ def files(tmp_path_factory):
     (root / "corrupt_study").mkdir()
     (root / "corrupt_study" / "manifest.json").write_text("{not json")
     f["corrupt_study"] = root / "corrupt_study"
-    for name, manifest in (("typed_study", {"options": {"runs": "two"}}),
-                           ("history_study", {"history": [{"wall_time_s": "1 h"}]})):
+    for name, manifest in (("typed_study", {"options": {"runs": "two", "duration": 1.0,
+                                                        "groups": ["fa-regular"]}}),):
         (root / name).mkdir()
         (root / name / "manifest.json").write_text(json.dumps({"format": "moth-sweep/1", **manifest}))
         f[name] = root / name

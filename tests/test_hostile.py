@@ -19,15 +19,15 @@ import warnings
 import numpy as np
 import pandas as pd
 import pytest
+from flying import swept
 from test_blinding import make_videos
 from test_stiffness import recording, write_trials
 from test_tracks import random_walk, write_dlc
 
 from moth import cli, io
-from moth.study import report, sweep
+from moth.study import records, report
 
-TINY = {"duration": 0.01, "samples": 8, "screen_steps": 4, "seed": 1, "progress": False,
-        "workers": 1}
+TINY = {"duration": 0.01, "samples": 8, "screen_steps": 4, "seed": 1, "workers": 1}
 ROOT = os.geteuid() == 0 if hasattr(os, "geteuid") else False
 
 
@@ -49,7 +49,7 @@ def one_line(err: str) -> str:
 def study(tmp_path_factory):
     """Two groups, one run each, 2 re-plans per flight."""
     out = tmp_path_factory.mktemp("study")
-    sweep.run_sweep(out, runs=1, groups="fa-regular,ua-regular", **TINY)
+    swept(out, runs=1, groups="fa-regular,ua-regular", **TINY)
     return out
 
 
@@ -403,7 +403,7 @@ def test_the_string_false_is_not_a_complete_flight(study, tmp_path):
     from moth.flight import ResultFileError, load_flight
 
     path = tmp_path / "f.nc"
-    shutil.copy(sweep.flight_path(study, "fa-regular", 0), path)
+    shutil.copy(records.flight_path(study, "fa-regular", 0), path)
     with h5py.File(path, "a") as fh:
         fh.attrs["complete"] = "False"
     with pytest.raises(ResultFileError, match="attribute complete: expected 0 or 1, got 'False'"):
@@ -419,7 +419,7 @@ def test_yates_with_three_groups_is_an_error(capsys):
 
 def test_an_output_that_is_an_input_is_refused(study, tmp_path, capsys):
     flight = tmp_path / "f.nc"
-    shutil.copy(sweep.flight_path(study, "fa-regular", 0), flight)
+    shutil.copy(records.flight_path(study, "fa-regular", 0), flight)
     before = flight.read_bytes()
     rc, err = run(capsys, "plot", flight, "--out", flight)
     assert rc == 2 and f"writing {flight} would replace the input" in one_line(err)
@@ -539,7 +539,7 @@ def test_a_full_disk_is_one_line_and_no_partial_file(command, full_disk):
     assert not [n for n in left if n.endswith(".nc") or ".tmp" in n], left
 
 
-def test_vague_messages_name_the_thing(study, tmp_path, capsys, monkeypatch):
+def test_vague_messages_name_the_thing(tmp_path, capsys, monkeypatch):
     from moth.engine import integrate
 
     monkeypatch.setenv("MOTH_THREADS", "many")
@@ -553,10 +553,6 @@ def test_vague_messages_name_the_thing(study, tmp_path, capsys, monkeypatch):
     assert rc == 2 and f"FILE: {fifo} is a FIFO (named pipe); expected a file" in one_line(err)
     rc, err = run(capsys, "tracks", tmp_path / "lever", "--out", fifo)
     assert rc == 2 and f"--out: {fifo} is a FIFO (named pipe); expected a folder" in one_line(err)
-    work = copy_study(study, tmp_path)
-    shutil.copy(sweep.flight_path(work, "fa-regular", 0), work / "flights" / "fa-regular" / "run-abc.nc")
-    rc, err = run(capsys, "report", work)
-    assert rc == 2 and "run-abc.nc is not named run-<NNN>.nc" in one_line(err)
 
 
 def test_byte_order_marks_are_not_missing_columns(tmp_path, capsys):

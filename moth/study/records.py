@@ -98,6 +98,7 @@ def manifest_design(manifest: dict, where="manifest.json") -> Design | None:
 
 
 def _first_format_design(manifest: dict, where) -> Design:
+    from moth import validate
     from moth.configuration import configuration
     from moth.study.design import paper_design
 
@@ -108,10 +109,12 @@ def _first_format_design(manifest: dict, where) -> Design:
         fields = {k: o[k] for k in ("samples", "horizon", "execute", "tol") if o.get(k) is not None}
         for k in ("screen_steps", "mid_steps"):
             if o.get(k) is not None:
-                fields[k] = max(int(o[k]), 0)
+                fields[k] = max(validate.integer(f"options.{k}", o[k]), 0)
         base = configuration("paper-2022", box=box, **fields)
-        return paper_design(base, runs=int(o["runs"]), duration=float(o["duration"]),
-                            seed=int(o.get("seed", 0)), groups=list(o["groups"]))
+        return paper_design(base, runs=validate.integer("options.runs", o["runs"]),
+                            duration=validate.number("options.duration", o["duration"]),
+                            seed=validate.seed("options.seed", o.get("seed", 0)),
+                            groups=list(o["groups"]))
     except (KeyError, TypeError, AttributeError) as exc:
         raise ValueError(f"{where}: field options: missing or of the wrong type ({exc!r})") from None
     except ValueError as exc:
