@@ -135,12 +135,12 @@ def write_validation(study_dir, out=None, authors=None) -> pathlib.Path:
               "set-up (`code-2020` with the grid's factors; docs/decisions.md §D15, §D16) and "
               "scored with the authors' definitions (`moth.metrics_authors`), fixed before "
               "any comparison. Nothing was tuned to agree."), "",
-             f"Flights: {len(project)} ({int(complete.shape[0])} complete) in "
+             (f"Flights: {len(project)} ({int(complete.shape[0])} complete) in "
              f"{project['cell'].nunique()} cells; sweep wall time {sweep_s:.0f} s; per flight "
-             f"{project['wall_time_s'].median():.1f} s median.", "",
+             f"{project['wall_time_s'].median():.1f} s median."), "",
              "![all cells](fig_paper2.png)", "",
-             "| task | cell | metric | authors n | authors median [IQR] | project n | "
-             "project median [IQR] | ratio project/authors | Mann–Whitney P |",
+             ("| task | cell | metric | authors n | authors median [IQR] | project n | "
+             "project median [IQR] | ratio project/authors | Mann–Whitney P |"),
              "|---|---|---|---|---|---|---|---|---|"]
     for r in table.itertuples(index=False):
         cell = (r.abdominal_mass, r.spring_constant, r.length_scale, r.petiole_length)
@@ -150,9 +150,9 @@ def write_validation(study_dir, out=None, authors=None) -> pathlib.Path:
                      f"{_fmt(r.median_authors)} [{_fmt(r.q25_authors)}, {_fmt(r.q75_authors)}] | "
                      f"{r.n_project} | {_fmt(r.median_project)} [{_fmt(r.q25_project)}, "
                      f"{_fmt(r.q75_project)}] | {_fmt(ratio)} | {_fmt(r.mannwhitney_p)} |")
-    lines += ["", "Files: `flights.csv` (one row per project flight: the five key columns, "
+    lines += ["", ("Files: `flights.csv` (one row per project flight: the five key columns, "
               "`ndTE` and `cost` under the authors' definitions), `comparison.csv` (one row per "
-              "cell and metric), `fig_paper2.png`.", ""]
+              "cell and metric), `fig_paper2.png`."), ""]
     text = "\n".join(lines)
     atomic_write(out / "report.md", lambda tmp: tmp.write_text(text))
     del fig
