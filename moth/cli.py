@@ -27,13 +27,14 @@ COMMANDS = [
     "moth.commands.unblind",
     "moth.commands.sweep",
     "moth.commands.report",
+    "moth.commands.paper2",
 ]
 
 
 #: How ``moth --help`` groups the subcommands (by name); anything else goes under "other".
 HELP_GROUPS = {
     "simulate": ("configs", "fly", "plot"),
-    "study": ("sweep", "report"),
+    "study": ("sweep", "report", "paper2"),
     "modal": ("modes",),
     "experiment": ("tracks", "stiffness", "incidence", "blind", "unblind"),
     "source checkout": ("derive",),

@@ -20,19 +20,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from moth.generated import CONTROL_NAMES, STATE_NAMES
 from moth.generated import dynamics as _dyn
 from moth.generated import energy as _energy
 from moth.generated import linear as _linear
 from moth.model import Params
 
-__all__ = ["CONTROL_NAMES", "CONTROL_UNITS", "STATE_NAMES", "STATE_UNITS", "as_array", "energy", "forcing", "jacobian",
+__all__ = ["CONTROL_UNITS", "STATE_UNITS", "as_array", "energy", "forcing", "jacobian",
            "linearization", "mass_matrix", "power", "rhs"]
 
-#: CF/UDUNITS units of each state, by name (:data:`STATE_NAMES`).
+#: CF/UDUNITS units of each state, by name (:data:`moth.generated.STATE_NAMES`).
 STATE_UNITS = {"x": "cm", "y": "cm", "theta": "rad", "phi": "rad",
                "xd": "cm s-1", "yd": "cm s-1", "thetad": "rad s-1", "phid": "rad s-1"}
-#: CF/UDUNITS units of each control, by name (:data:`CONTROL_NAMES`).
+#: CF/UDUNITS units of each control, by name (:data:`moth.generated.CONTROL_NAMES`).
 CONTROL_UNITS = {"F": "dyn", "alpha": "rad", "tau_abdo": "dyn cm", "tau_wing": "dyn cm"}
 
 

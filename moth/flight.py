@@ -36,13 +36,13 @@ import pathlib
 import numpy as np
 
 from moth import __version__, metrics
-from moth.dynamics import CONTROL_NAMES, CONTROL_UNITS, STATE_NAMES, STATE_UNITS
-from moth.generated import SOURCE_HASH
+from moth.dynamics import CONTROL_UNITS, STATE_UNITS
+from moth.generated import CONTROL_NAMES, SOURCE_HASH, STATE_NAMES
 from moth.io import ResultFileError, atomic_write
 from moth.model import Params
 from moth.model import params as make_params
 
-__all__ = ["FORMAT", "Flight", "ResultFileError", "from_xarray", "load_flight",
+__all__ = ["FORMAT", "Flight", "from_xarray", "load_flight",
            "recorded_configuration", "save_flight"]
 
 #: Version of the result-file layout written by :func:`save_flight`.
@@ -76,7 +76,7 @@ class Flight:
     ----------
     times : (n + 1,) s — re-plan times; ``states[k]`` is the state at ``times[k]``.
     states : (n + 1, 8) — executed states (the initial state first), in the order of
-        :data:`moth.dynamics.STATE_NAMES` [cm, rad, cm/s, rad/s].
+        :data:`moth.generated.STATE_NAMES` [cm, rad, cm/s, rad/s].
     controls : (n, 4) — chosen controls (F [dyn], α [rad], τ_abdo, τ_wing [dyn·cm]).
     predicted : (n, 8) — each re-plan's predicted state at the horizon's end.
     goal : (n, 8) — the goal at the horizon's end (φ entries NaN: not a goal).

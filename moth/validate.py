@@ -238,7 +238,7 @@ HORIZON_MAX = 1.0
 
 
 def flight_arguments(params, duration, samples, horizon, execute, seed_value, weight_values,
-                     screen_steps, y0=None, steps=None, known_weights=()) -> None:
+                     screen_steps, y0=None, known_weights=()) -> None:
     """Check the arguments of :func:`moth.controller.tracker.fly` before anything is allocated.
 
     Parameters
@@ -260,8 +260,6 @@ def flight_arguments(params, duration, samples, horizon, execute, seed_value, we
         Screening steps per horizon, ≥ 1.
     y0 : array (8,), optional
         Initial state, finite; default at rest with θ₀, φ₀ of ``params``.
-    steps : int, optional
-        Accurate steps per horizon, ≥ 1 (default 20 µs steps).
     known_weights : collection of str
         The loss-weight names (:data:`moth.controller.tracker.WEIGHTS`).
 
@@ -287,8 +285,6 @@ def flight_arguments(params, duration, samples, horizon, execute, seed_value, we
     if execute * horizon > duration * (1 + 1e-9):
         raise ValueError(f"horizon: execute × horizon = {execute * horizon:g} s is longer than the "
                          f"duration {duration:g} s; expected at least one re-plan")
-    if steps is not None:
-        steps = integer("steps", steps, low=1)
     if y0 is None:
         y0 = np.array([0.0, 0.0, params.theta0, params.phi0, 0.0, 0.0, 0.0, 0.0])
     try:
@@ -301,7 +297,7 @@ def flight_arguments(params, duration, samples, horizon, execute, seed_value, we
     memory("samples" if samples * BYTES_PER_SAMPLE > replans * BYTES_PER_REPLAN else "duration",
            samples * BYTES_PER_SAMPLE + replans * BYTES_PER_REPLAN,
            f"a flight of {_count_text(replans)} re-plans × {_count_text(samples)} samples")
-    dynamics(params, y, 20e-6 if steps is None else horizon / steps)  # one short step
+    dynamics(params, y, 20e-6)  # one short step
 
 
 def dynamics(params, y0, step: float) -> None:

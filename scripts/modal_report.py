@@ -26,7 +26,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     args = ap.parse_args(argv)
 
-    from moth import modal
+    from moth.modal import analysis as modal
     from moth.modal.figures import write_figures
     from moth.modal.text import format_report
     from moth.model import params

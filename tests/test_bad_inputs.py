@@ -214,6 +214,12 @@ CASES = {
         ("out a file", ["--out", "{text}"], "out: {text} is an existing file; expected a folder"),
         ("out under a file", ["--out", "{text}/study"], "out: {text}/study is under {text}, which is a file"),
     ],
+    "paper2": [
+        ("missing", [], "the following arguments are required: STUDY"),
+        ("no such folder", ["{missing}"], "STUDY: {missing} does not exist"),
+        ("not a study", ["{dir}"], "manifest.json does not exist: not a study folder"),
+        ("authors missing", ["{dir}", "--authors", "{missing}"], "--authors: {missing} does not exist"),
+    ],
     "configs": [
         ("unknown name", ["--show", "paper-2023"], "configuration: unknown name 'paper-2023'"),
         ("not TOML", ["--show", "{text}"], "configuration file {text}: not valid TOML"),

@@ -7,7 +7,8 @@ import pytest
 from flying import flown
 
 from moth.cli import main
-from moth.flight import ResultFileError, load_flight, save_flight
+from moth.flight import load_flight, save_flight
+from moth.io import ResultFileError
 
 
 def test_fly_read_back_plot(tmp_path, capsys):

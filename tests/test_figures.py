@@ -68,7 +68,7 @@ import numpy as np, pandas as pd
 from test_figures import _flight
 from moth.plots import flight_panels
 from moth.study import figures
-from moth.modal import linear_model
+from moth.modal.analysis import linear_model
 from moth.modal.figures import write_figures
 from moth.experiment.stiffness import fit_kappa, plot_fit
 f = _flight()

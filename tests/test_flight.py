@@ -7,9 +7,11 @@ import numpy as np
 import pytest
 import xarray as xr
 from flying import flown
+from moth.generated import CONTROL_NAMES, STATE_NAMES
 
-from moth.dynamics import CONTROL_NAMES, CONTROL_UNITS, STATE_NAMES, STATE_UNITS
-from moth.flight import FORMAT, Flight, ResultFileError, load_flight, save_flight
+from moth.dynamics import CONTROL_UNITS, STATE_UNITS
+from moth.flight import FORMAT, Flight, load_flight, save_flight
+from moth.io import ResultFileError
 from moth.model import params
 
 ARRAYS = ("times", "states", "controls", "predicted", "goal", "loss", "diverged", "refined",

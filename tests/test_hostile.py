@@ -400,7 +400,8 @@ def test_ms_trial_at_a_slow_drive_is_named(tmp_path):
 def test_the_string_false_is_not_a_complete_flight(study, tmp_path):
     import h5py
 
-    from moth.flight import ResultFileError, load_flight
+    from moth.flight import load_flight
+    from moth.io import ResultFileError
 
     path = tmp_path / "f.nc"
     shutil.copy(records.flight_path(study, "fa-regular", 0), path)

@@ -145,3 +145,21 @@ def test_readme_layout_table_lists_every_module():
         folder = path.parent.relative_to(ROOT).as_posix() + "/"
         assert folder in rows, f"README layout table has no row for {folder}"
         assert f"`{path.stem}`" in rows[folder], f"README layout row {folder} lacks `{path.stem}`"
+
+
+def test_every_name_has_one_home():
+    """No module lists in ``__all__`` a name it imports from another moth module (a re-export
+    would give one thing two import paths), and no package ``__init__`` star-imports."""
+    for name, path in _modules().items():
+        tree = ast.parse(path.read_text())
+        imported = set()
+        for node in tree.body:
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("moth"):
+                assert not any(a.name == "*" for a in node.names), f"{name} star-imports"
+                imported |= {a.asname or a.name for a in node.names}
+        exported = set()
+        for node in tree.body:
+            if isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "__all__"
+                                                    for t in node.targets):
+                exported = {e.value for e in node.value.elts}
+        assert not exported & imported, f"{name} re-exports {sorted(exported & imported)}"

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 from moth.generated import dynamics as gdyn
 
-from moth import cli, modal
+from moth import cli
+from moth.modal import analysis as modal
 from moth.model import params
 
 POSE = (math.pi / 4, 5 * math.pi / 4)

@@ -166,7 +166,7 @@ def test_comparison_report(two_studies, tmp_path, capsys):
     assert f"verdict: {a.name}" in text and f"verdict: {b.name}" in text
     med = text.split("## Per-group medians side by side")[1]
     assert f"TE authors-matlab: {b.name}" in med and "| fa-regular | 2 | 2 |" in med
-    from moth.study import flight_table
+    from moth.study.stats import flight_table
 
     m = js["medians"][b.name]["tracking_error_mean"]["fa-regular"]
     assert m == pytest.approx(float(np.median(

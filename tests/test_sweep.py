@@ -68,7 +68,7 @@ def test_serial_layout_and_manifest(serial):
 
 
 def test_open_study_is_one_dataset_over_group_and_run(serial, tmp_path):
-    from moth.study import open_study
+    from moth.study.stats import open_study
 
     out, _ = serial
     ds = open_study(out)

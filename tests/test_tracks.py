@@ -5,16 +5,18 @@ import pandas as pd
 import pytest
 
 from moth import cli
-from moth.experiment.tracks import (
-    Track,
+from moth.experiment.path_metrics import (
     box_dimension,
     duration,
-    load_dlc,
     metrics,
     rms_acceleration,
     rms_velocity,
     spectrum,
     tortuosity,
+)
+from moth.experiment.tracks import (
+    Track,
+    load_dlc,
 )
 
 # ----------------------------------------------------------------------------- helpers

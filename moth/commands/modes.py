@@ -58,7 +58,8 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     import json
 
-    from moth import modal, validate
+    from moth import validate
+    from moth.modal import analysis as modal
     from moth.modal.figures import write_figures
     from moth.modal.text import format_notebook, format_report
     from moth.model import params

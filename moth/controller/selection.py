@@ -107,7 +107,8 @@ class Selection:
     loss : float
         Its accurate loss.
     tiers : tuple of int
-        Samples integrated at tier 0, 1 and 2 (the accurate setting).
+        Samples integrated at each cheap tier, in order, then at the accurate setting
+        (five entries with the default ladder of 10, 20, 40 and 80 steps).
     diverged : int
         Samples not finite at tier 0.
     """

@@ -17,7 +17,9 @@ overdamped, so the linearised system has a real eigenvalue near −6.4e4 s⁻¹
 (−1.5e5 s⁻¹ with the reduced abdomen). Explicit RK4 must then stay under about
 2.8/|λ| per step, i.e. 40 µs (20 µs). An L-stable linearly implicit method has
 no step limit from that eigenvalue: its step is set by accuracy alone, i.e. by
-how fast the bodies turn (up to ~1500 rad/s under the largest random torques).
+how fast the bodies turn: from rest, 20 ms of the largest random torques spin the
+reduced abdomen up to about 1600 rad/s under ``paper-2022``, 1800 rad/s under
+``hybrid-2022-2019`` and 6900 rad/s under ``code-2019`` (2500 samples, measured).
 
 The compiled core (:mod:`moth.engine.rosenbrock`) runs blocks of 64 samples stored
 structure-of-arrays, so the generated lane kernels vectorise across samples.
@@ -37,6 +39,7 @@ import numpy as np
 from moth.engine import rosenbrock
 from moth.engine.jit import compiled
 from moth.generated.kernels import N_CONSTANTS, constants_kernel, jacobian_kernel, rhs_kernel
+from moth.generated.lanes import LANES
 from moth.model import Params
 
 __all__ = [
@@ -114,7 +117,7 @@ def block_size(n: int) -> int:
     one per thread when there are 8 samples per thread, as equal as possible. Samples
     ``b·B … (b+1)·B − 1`` form block b."""
     threads = nb.get_num_threads()
-    nblocks = max(-(-n // rosenbrock.LANES), min(threads, -(-n // 8)), 1)
+    nblocks = max(-(-n // LANES), min(threads, -(-n // 8)), 1)
     return int(max(1, -(-n // nblocks)))
 
 

@@ -33,7 +33,7 @@ Each step's embedded difference y₁ − ŷ₁, filtered as d = (I − hγJ)⁻�
 keeps), estimates the local error of the order-2 solution, an overestimate of
 the order-3 one. Along a rollout the
 estimates are accumulated with the kinematic coupling q̇ = v:
-E_v ← E_v + |d_v|, E_q ← E_q + |d_q| + h E_v. :mod:`moth.controller.tracker` multiplies E
+E_v ← E_v + |d_v|, E_q ← E_q + |d_q| + h E_v. :mod:`moth.controller.selection` multiplies E
 by a safety factor to bound the screened loss.
 """
 
@@ -49,7 +49,6 @@ from moth.engine.sincos import trig_lanes
 from moth.generated.lanes import LANES, acc_jacobian_lanes, acc_lanes
 
 __all__ = [
-    "LANES",
     "PIVOT_FLOOR",
     "ROS34PW2",
     "SCALE",

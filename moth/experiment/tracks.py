@@ -4,8 +4,7 @@ The paper tracked the moth's head with DeepLabCut at 100 frames/s.
 :func:`load_dlc` reads one body part from a DeepLabCut ``.h5`` or ``.csv`` file
 (checking the CSV header first) into a :class:`Track`, an ``(N, 2)`` array of
 positions with its frame rate. The path metrics computed from such an array
-live in :mod:`moth.experiment.path_metrics`; they are re-exported here, where the public
-API first promised them (``moth.experiment.tracks.metrics``, ``moth.experiment.tracks.rms_velocity``, ...).
+live in :mod:`moth.experiment.path_metrics` (:meth:`Track.metrics` computes them all).
 
 Positions are in pixels or, with ``scale`` (cm per pixel), in centimetres;
 every length in the results is in the track's unit (:attr:`Track.unit`).
@@ -22,38 +21,17 @@ from pathlib import Path
 
 import numpy as np
 
-# The path metrics live in moth.experiment.path_metrics; re-exported for the public API.
-from moth.experiment.path_metrics import (
-    TORTUOSITY_WINDOW,
-    SpectrumResult,
-    box_dimension,
-    duration,
-    metrics,
-    quiet_movement,
-    rms_acceleration,
-    rms_velocity,
-    spectrum,
-    tortuosity,
-)
+from moth.experiment.path_metrics import TORTUOSITY_WINDOW, metrics, quiet_movement
 
 __all__ = [
     "FPS_RANGE",
     "MAX_FRAMES",
     "SMOOTHING",
-    "TORTUOSITY_WINDOW",
-    "SpectrumResult",
     "Track",
-    "box_dimension",
     "check_h5",
     "clean",
     "dlc_metadata_fps",
-    "duration",
     "load_dlc",
-    "metrics",
-    "rms_acceleration",
-    "rms_velocity",
-    "spectrum",
-    "tortuosity",
 ]
 
 

@@ -1,8 +1,7 @@
 """Modal analysis of the two-body moth (paper appendix, eqs. A.34–A.37).
 
 - :mod:`moth.modal.analysis` — operating point, linear model, undamped and
-  damped modes, frequency response, sensitivity and the JSON-ready report
-  (its public names are re-exported here: ``moth.modal.linear_model``, ...);
+  damped modes, frequency response, sensitivity and the JSON-ready report;
 - :mod:`moth.modal.text` — the readable text table of a report;
 - :mod:`moth.modal.figures` — mode shapes, pole map and Bode plot;
 - :mod:`moth.modal.notebook` — the authors' MultibodyModes.nb redone step by step
@@ -10,6 +9,3 @@
 
 Imports go one way: ``text``, ``figures`` and ``notebook`` use ``analysis``, never the reverse.
 """
-
-from moth.modal.analysis import *  # the analysis is the package's API
-from moth.modal.analysis import __all__  # noqa: F401

@@ -45,7 +45,7 @@ and damped modes, frequency response, sensitivity and the JSON-ready
 Examples
 --------
 >>> from moth.model import params
->>> from moth.modal import linear_model, undamped_modes, PAPER_HZ
+>>> from moth.modal.analysis import linear_model, undamped_modes, PAPER_HZ
 >>> lm = linear_model(params("fa", "regular"))
 >>> modes = undamped_modes(lm)
 >>> modes.kinds
@@ -66,7 +66,7 @@ import numpy as np
 import scipy.linalg
 
 from moth import dynamics
-from moth.dynamics import CONTROL_NAMES, STATE_NAMES
+from moth.generated import CONTROL_NAMES, STATE_NAMES
 from moth.io import json_safe
 from moth.model import ABDOMENS, Params
 from moth.model import params as _default_params
@@ -753,7 +753,7 @@ def _assumptions(lm: LinearModel) -> dict:
     g_theta = -p.m1 * p.g * p.L1 * math.sin(op.theta)
     g_phi = -p.m2 * p.g * p.L2 * math.sin(op.phi)
     a = {
-        "masses": (f"A.26 with Table A2 densities: m1 = {p.m1:.4f} g (rho 0.9 g/cm^3 x "
+        "masses": (f"A.26 with Table A2 densities: m1 = {p.m1:.4f} g (rho {p.rho1:g} g/cm^3 x "
                    f"(4/3) pi b1^2 a1), m2 = {p.m2:.4f} g (rho {p.rho2} x abdomen scale "
                    f"{p.abdomen_scale} = {p.abdomen} abdomen)"),
         "inertia_formula": (

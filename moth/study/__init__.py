@@ -1,13 +1,13 @@
-"""The paper's simulation study: the sweep, its statistics, the report and its figures.
+"""The simulation study: designs, the sweep, its records, statistics, the report and figures.
 
-- :mod:`moth.study.sweep` — every group × run, one result file per flight, resumable;
-- :mod:`moth.study.stats` — per-flight summaries, Kruskal–Wallis, Dunn, letters
-  (its public names are re-exported here: ``moth.study.flight_table``, ...);
+- :mod:`moth.study.design` — a study as cells (configurations) × runs; seeds by cell name;
+- :mod:`moth.study.records` — the manifest, the flight files' places, the one check of a file;
+- :mod:`moth.study.sweep` — fly or resume a design, one result file per flight;
+- :mod:`moth.study.stats` — per-flight table, Kruskal–Wallis, Dunn, letters, ``open_study``;
 - :mod:`moth.study.report` — ``report.md``: the statistics and the paper's claims beside ours;
-- :mod:`moth.study.figures` — Fig. 3 and the Fig. A2/A3 time series of the report.
+- :mod:`moth.study.figures` — Fig. 3 and the Fig. A2/A3 time series of the report;
+- :mod:`moth.study.paper2`, :mod:`moth.study.paper2_figure`,
+  :mod:`moth.study.paper2_validation` — the authors' Paper II results and the comparison.
 
-Imports go one way: report → figures, stats, sweep → :mod:`moth.flight`.
+Every name has one home: import it from its module.
 """
-
-from moth.study.stats import *  # the statistics are the package's API
-from moth.study.stats import __all__  # noqa: F401

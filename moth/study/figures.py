@@ -90,8 +90,8 @@ def fig3(df, letters_te: dict, letters_cot: dict, path,
 
     Parameters
     ----------
-    df : DataFrame from :func:`moth.study.flight_table` (one row per flight).
-    letters_te, letters_cot : dict group → letters (:func:`moth.study.letters`).
+    df : DataFrame from :func:`moth.study.stats.flight_table` (one row per flight).
+    letters_te, letters_cot : dict group → letters (:func:`moth.study.stats.letters`).
     path : where to write the PNG.
     te, cot : the columns to plot (per-flight means by default).
     """

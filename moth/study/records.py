@@ -18,7 +18,7 @@ import json
 import pathlib
 import re
 
-from moth.flight import ResultFileError
+from moth.io import ResultFileError
 from moth.study.design import Cell, Design, flight_seed
 
 __all__ = ["FORMAT", "check_flight", "flight_path", "load_checked", "manifest_design",
@@ -141,7 +141,7 @@ def load_checked(path, cell: Cell, run: int, design: Design):
 
     Raises
     ------
-    moth.flight.ResultFileError
+    moth.io.ResultFileError
         Unreadable, or another flight (the message names the file and every difference).
     """
     from moth.flight import load_flight

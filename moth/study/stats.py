@@ -150,7 +150,7 @@ def flight_table(study_dir, design=None):
     ------
     FileNotFoundError
         No ``flights`` folder.
-    moth.flight.ResultFileError
+    moth.io.ResultFileError
         A truncated or corrupt result file (named; ``moth sweep`` flies it again), or a
         file whose recorded group is not its folder's (named: it is not counted).
     """

@@ -183,8 +183,8 @@ def _existing(out, tasks, design, log):
 
     Raises ValueError (naming the files) if a file is another flight.
     """
-    from moth.flight import ResultFileError, load_flight
-    from moth.io import remove_temporaries
+    from moth.flight import load_flight
+    from moth.io import ResultFileError, remove_temporaries
 
     done, todo, rerun, failed, other = [], [], [], 0, []
     for t in tasks:
