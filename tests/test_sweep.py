@@ -385,3 +385,37 @@ def test_check_flight_names_every_difference(serial):
     problems = records.check_flight(f, d2.cell("fa-regular"), 1, d2)
     assert problems == ["duration 0.02 s, expected 0.025 s",
                         "params.kappa: 23000.0 in the file, 2300.0 in the study"]  # tiers: cost only
+
+
+def test_an_unreachable_scheduler_or_a_bad_box_writes_nothing(tmp_path, monkeypatch):
+    """The backend is connected and every option checked before the folder is made."""
+    distributed = pytest.importorskip("distributed")
+
+    def refuse(*args, **kwargs):
+        raise OSError("connection refused")
+
+    monkeypatch.setattr(distributed, "Client", refuse)
+    with pytest.raises(ValueError, match="dask: cannot connect to scheduler 'tcp://127.0.0.1:9'"):
+        swept(tmp_path / "a", runs=1, groups=["fa-regular"], dask="tcp://127.0.0.1:9", **TINY)
+    assert not (tmp_path / "a").exists()
+    from moth.cli import main
+
+    assert main(["sweep", "--out", str(tmp_path / "b"), "--tau-abdo=-1e308,1e308",
+                 "--no-progress"]) == 2
+    assert not (tmp_path / "b").exists()
+
+
+def test_the_parameter_files_group_and_the_flags_must_agree(tmp_path, capsys):
+    from moth.cli import main
+
+    toml = tmp_path / "p.toml"
+    toml.write_text('treatment = "us"\nkappa = 2300.0\n')
+    out = tmp_path / "f.nc"
+    assert main(["fly", "--params", str(toml), "--treatment", "fa", "--duration", "0.005",
+                 "--samples", "5", "--out", str(out), "--no-progress"]) == 2
+    assert "--treatment fa and the parameter file's treatment = 'us' disagree" in \
+        capsys.readouterr().err
+    assert not out.exists()
+    assert main(["fly", "--params", str(toml), "--treatment", "us", "--duration", "0.005",
+                 "--samples", "5", "--out", str(out), "--no-progress"]) == 0
+    assert load_flight(out).params.treatment == "us"
