@@ -84,6 +84,20 @@ def project_table(study_dir):
     return pd.DataFrame(rows)
 
 
+def _body_lengths(study_dir) -> dict:
+    """{(length scale, petiole): the authors' body length 2 (a1 + a2) + L_pet [cm]} of a study's
+    cells (the length that divides their tracking error, §D15)."""
+    from moth.metrics_authors import authors_body_length
+    from moth.study.stats import study_design
+
+    out = {}
+    for c in study_design(study_dir).cells:
+        m, s = c.config.model, c.config.scaling
+        out[(round(s.length_scale, 9), round(s.petiole, 9))] = authors_body_length(
+            m.a1, m.a2, s.petiole)
+    return out
+
+
 def _fmt(v) -> str:
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return "n/a"
@@ -126,6 +140,7 @@ def write_validation(study_dir, out=None, authors=None) -> pathlib.Path:
                  lambda tmp: project.to_csv(tmp, index=False, float_format="%.10g"))
     paper2.write_comparison(table, out / "comparison.csv")
     fig = comparison_figure(authors, complete, out / "fig_paper2.png")
+    lengths = _body_lengths(study_dir)
     history = manifest.get("history", [])
     sweep_s = sum(float(h.get("wall_time_s", 0.0)) for h in history)
     lines = [f"# Validation against the authors' Paper II grid: {study_dir.name}", "",
@@ -139,17 +154,32 @@ def write_validation(study_dir, out=None, authors=None) -> pathlib.Path:
              f"{project['cell'].nunique()} cells; sweep wall time {sweep_s:.0f} s; per flight "
              f"{project['wall_time_s'].median():.1f} s median."), "",
              "![all cells](fig_paper2.png)", "",
-             ("| task | cell | metric | authors n | authors median [IQR] | project n | "
-             "project median [IQR] | ratio project/authors | Mann–Whitney P |"),
-             "|---|---|---|---|---|---|---|---|---|"]
+             "## Agreement by task and metric", "",
+             ("| task | metric | cells with both sides | median ratio authors/project (range) | "
+              "cells with P < 0.05 |"), "|---|---|---|---|---|"]
+    both = table[(table["n_authors"] > 0) & (table["n_project"] > 0)].copy()
+    both["ratio"] = both["median_authors"] / both["median_project"]
+    for (task, metric), g in both.groupby(["task", "metric"], sort=False):
+        lines.append(f"| {task} | {metric} | {len(g)} | {_fmt(g['ratio'].median())} "
+                     f"({_fmt(g['ratio'].min())}–{_fmt(g['ratio'].max())}) | "
+                     f"{int((g['mannwhitney_p'] < 0.05).sum())} |")
+    lines += ["", ("P values are two-sided Mann–Whitney U tests of the two sides' flights, "
+                   "uncorrected for the 68 comparisons; with few project flights a cell's P "
+                   "cannot be small."), "", "## Cell by cell", "",
+              ("| task | cell | metric | authors n | authors median [IQR] | project n | "
+               "project median [IQR] | ratio authors/project | body length [cm] | "
+               "Mann–Whitney P |"),
+              "|---|---|---|---|---|---|---|---|---|---|"]
     for r in table.itertuples(index=False):
         cell = (r.abdominal_mass, r.spring_constant, r.length_scale, r.petiole_length)
-        ratio = (r.median_project / r.median_authors
-                 if r.n_authors and r.n_project and r.median_authors else math.nan)
+        ratio = (r.median_authors / r.median_project
+                 if r.n_authors and r.n_project and r.median_project else math.nan)
+        length = lengths.get((round(r.length_scale, 9), round(r.petiole_length, 9)), math.nan)
         lines.append(f"| {r.task} | {paper2.cell_label(cell)} | {r.metric} | {r.n_authors} | "
                      f"{_fmt(r.median_authors)} [{_fmt(r.q25_authors)}, {_fmt(r.q75_authors)}] | "
                      f"{r.n_project} | {_fmt(r.median_project)} [{_fmt(r.q25_project)}, "
-                     f"{_fmt(r.q75_project)}] | {_fmt(ratio)} | {_fmt(r.mannwhitney_p)} |")
+                     f"{_fmt(r.q75_project)}] | {_fmt(ratio)} | {_fmt(length)} | "
+                     f"{_fmt(r.mannwhitney_p)} |")
     lines += ["", ("Files: `flights.csv` (one row per project flight: the five key columns, "
               "`ndTE` and `cost` under the authors' definitions), `comparison.csv` (one row per "
               "cell and metric), `fig_paper2.png`."), ""]
