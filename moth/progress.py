@@ -2,9 +2,10 @@
 
 On a terminal :func:`progress` shows a tqdm bar with the rate and the ETA and
 leaves it visible when done. Off a terminal (a log file, a pipe, CI) it writes
-plain lines instead, never a carriage return: one when at least 5 % more of
-the total is done or 10 s have passed since the previous line (whichever comes
-first, and only if something changed), and a last line on :meth:`close`::
+plain lines instead, never a carriage return: at most one every
+:data:`LINE_EVERY_S` (10 s), and only if something was done since the previous
+line, whatever the fraction done, plus a last line on :meth:`close`. A loop
+shorter than 10 s writes only that last line::
 
     sweep: 12/40 flights (30 %), 95 s elapsed, ETA 222 s
 
@@ -23,11 +24,9 @@ from __future__ import annotations
 import sys
 import time
 
-__all__ = ["LINE_EVERY_FRACTION", "LINE_EVERY_S", "LineProgress", "NullProgress", "progress"]
+__all__ = ["LINE_EVERY_S", "LineProgress", "NullProgress", "progress"]
 
-#: Off a terminal: a line when this fraction more of the total is done ...
-LINE_EVERY_FRACTION = 0.05
-#: ... or when this many seconds have passed since the previous line.
+#: Off a terminal: at most one line per this many seconds [s] (plus the last one).
 LINE_EVERY_S = 10.0
 
 
@@ -78,7 +77,8 @@ class LineProgress(NullProgress):
 
     def _line(self) -> str:
         el = self._clock() - self._t0
-        pct = f" ({100 * self.n / self.total:.0f} %)" if self.total else ""
+        # rounded down, so "100 %" means done
+        pct = f" ({100 * self.n // self.total} %)" if self.total else ""
         done_now = self.n - self._initial
         left = self.total - self.n
         if 0 < done_now and left > 0:
@@ -95,9 +95,7 @@ class LineProgress(NullProgress):
     def update(self, n: int = 1) -> None:
         """Count ``n`` more items done; write a line if one is due."""
         self.n += int(n)
-        step = max(1, int(LINE_EVERY_FRACTION * self.total + 0.999999))
-        due = (self.n - self._last_n >= step
-               or (self.n != self._last_n and self._clock() - self._last_t >= LINE_EVERY_S))
+        due = self.n != self._last_n and self._clock() - self._last_t >= LINE_EVERY_S
         if due and self.n < self.total:
             self._emit()
 
@@ -133,7 +131,8 @@ def progress(total: int, desc: str, unit: str = "it", initial: int = 0, enabled:
         False: a reporter that shows nothing.
     stream : file-like, optional
         Default ``sys.stderr``. A terminal gets a tqdm bar (rate, ETA, left visible when
-        done); anything else gets plain lines (:class:`LineProgress`).
+        done); anything else gets plain lines, at most one per 10 s and a last one
+        (:class:`LineProgress`).
 
     Returns
     -------
