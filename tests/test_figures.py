@@ -124,6 +124,30 @@ def test_timeseries_has_no_empty_columns(tmp_path):
     assert out.exists()
 
 
+def test_fig3_compare_labels_every_panel_with_its_units(tmp_path, monkeypatch):
+    """Each study's column has its own y axes, so each panel names its metric and unit
+    (the right-hand log panels once read only "log scale")."""
+    import pandas as pd
+    from matplotlib.figure import Figure
+
+    from moth.study import figures
+
+    made = []
+    real_savefig = Figure.savefig
+    monkeypatch.setattr(Figure, "savefig", lambda self, *a, **k: made.append(self) or
+                        real_savefig(self, *a, **k))
+    spread = pd.DataFrame([{"group": g, "tracking_error_mean": te, "cost_of_transport_mean": c}
+                           for g, te, c in [("fa-regular", 2.0, 20.0), ("ua-regular", 0.02, 21.0)]])
+    narrow = spread.assign(tracking_error_mean=[1.0, 2.0], cost_of_transport_mean=[1.0, 500.0])
+    figures.fig3_compare([("paper-text", narrow, {}, {}), ("authors-code", spread, {}, {})],
+                         tmp_path / "cmp.png")
+    (te_a, te_b), (cot_a, cot_b) = made[-1].axes[0:2], made[-1].axes[2:4]
+    assert te_a.get_ylabel() == "tracking error [body lengths]"
+    assert te_b.get_ylabel() == "tracking error [body lengths], log scale"
+    assert cot_a.get_ylabel() == "cost of transport (dimensionless), log scale"
+    assert cot_b.get_ylabel() == "cost of transport (dimensionless)"
+
+
 def test_fig3_log_axis_only_when_values_spread_over_a_decade(tmp_path, monkeypatch):
     import pandas as pd
     from matplotlib.figure import Figure

@@ -172,9 +172,9 @@ def fig3_compare(studies, path, te="tracking_error_mean",
     axes = fig.subplots(2, n, squeeze=False)
     for j, (label, df, let_te, let_cot) in enumerate(studies):
         _boxes(axes[0, j], df, te, let_te, f"(a) tracking error — {label}",
-               "tracking error [body lengths]" if j == 0 else "")
+               "tracking error [body lengths]")
         _boxes(axes[1, j], df, cot, let_cot, f"(b) cost of transport — {label}",
-               "cost of transport (dimensionless)" if j == 0 else "")
+               "cost of transport (dimensionless)")
     path = pathlib.Path(path)
     fig.savefig(path, dpi=110)
     return path
