@@ -19,6 +19,7 @@ COMMANDS = [
     "moth.commands.configs",
     "moth.commands.fly",
     "moth.commands.plot",
+    "moth.commands.animate",
     "moth.commands.modes",
     "moth.commands.tracks",
     "moth.commands.incidence",
@@ -33,7 +34,7 @@ COMMANDS = [
 
 #: How ``moth --help`` groups the subcommands (by name); anything else goes under "other".
 HELP_GROUPS = {
-    "simulate": ("configs", "fly", "plot"),
+    "simulate": ("configs", "fly", "plot", "animate"),
     "study": ("sweep", "report", "paper2"),
     "modal": ("modes",),
     "experiment": ("tracks", "stiffness", "incidence", "blind", "unblind"),

@@ -6,7 +6,7 @@ Writes into --out (default demo-out/):
    runtime against its own energy balance;
 2. modes/      — the modal report (paper's 1.99 Hz beside ours);
 3. flights/    — one short flight per treatment and abdomen, Fig. A2 panels each,
-                 and a summary table (summary.md);
+                 a summary table (summary.md) and one animation (fa-regular.gif);
 4. study/      — a small sweep of the eight groups and its report (Fig. 3).
 
 summary.md says first what flights this short can and cannot show and points to
@@ -69,6 +69,8 @@ def derivation_checks(out: pathlib.Path) -> list[str]:
 
 
 RESULTS = HERE.parent / "docs" / "results"
+#: Playback speed of the demo's animation: its flights are short, so slow motion.
+ANIMATION_SPEED = 0.1
 HEADER = [("| group | re-plans | tracking error, mean [body lengths] | tracking error, median "
            "[body lengths] | cost of transport, mean (dimensionless) | cost of transport, median "
            "(dimensionless) | wall time [s] |"),
@@ -76,7 +78,9 @@ HEADER = [("| group | re-plans | tracking error, mean [body lengths] | tracking 
 
 
 def flights(out: pathlib.Path, duration: float, samples: int) -> list[str]:
-    """One flight per group: result file, Fig. A2 panels, and a table (printed as it goes)."""
+    """One flight per group: result file, Fig. A2 panels, and a table (printed as it goes);
+    the first group's flight also as an animation."""
+    from moth.animation import animate
     from moth.configuration import configuration
     from moth.controller.tracker import fly
     from moth.flight import save_flight
@@ -97,8 +101,12 @@ def flights(out: pathlib.Path, duration: float, samples: int) -> list[str]:
                     f"{s['tracking_error_median']:.4f} | {s['cost_of_transport_mean']:.3g} | "
                     f"{s['cost_of_transport_median']:.3g} | {s['wall_time_s']:.1f} |")
         print(rows[-1], flush=True)
+        if group == GROUPS[0]:
+            anim = animate(f, out / f"{group}.gif", speed=ANIMATION_SPEED, progress=False)
     text = [f"# One flight per group ({duration:g} s, {samples} samples per re-plan, seed 0)", "",
-            *caveat(duration), "", *rows]
+            *caveat(duration), "", *rows, "",
+            (f"`{anim.path.name}`: the {GROUPS[0]} flight animated at ×{ANIMATION_SPEED:g} speed "
+             f"({anim.frames} frames; `moth animate {GROUPS[0]}.nc --speed {ANIMATION_SPEED:g}`).")]
     (out / "summary.md").write_text("\n".join(text) + "\n")
     return text
 

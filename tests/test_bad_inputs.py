@@ -77,6 +77,28 @@ CASES = {
         ("a FIFO", ["{fifo}"], "FILE: {fifo} is a FIFO (named pipe); expected a file"),
         ("out a link", ["{binary}", "--out", "{link}"], "--out: {link} is a symbolic link"),
     ],
+    "animate": [
+        ("missing", [], "the following arguments are required: file"),
+        ("empty", [""], "FILE: . is a folder; expected a file"),
+        ("no such file", ["{missing}"], "FILE: {missing} does not exist"),
+        ("corrupt", ["{binary}"], "result file {binary} is truncated or corrupt"),
+        ("wrong kind: folder", ["{dir}"], "FILE: {dir} is a folder; expected a file"),
+        ("wrong kind: NetCDF", ["{other_nc}"], "result file {other_nc} is not a moth flight file"),
+        ("out under a file", ["{flight}", "--out", "{text}/x.gif"], "--out: {text}/x.gif is under {text}"),
+        ("out a folder", ["{flight}", "--out", "{dir}"], "--out: {dir} is a folder"),
+        ("out of another kind", ["{flight}", "--out", "{dir}/x.png"],
+         "--out: expected a file name ending in .gif or .mp4, got '{dir}/x.png'"),
+        ("fps zero", ["{flight}", "--fps", "0"], "fps: expected an integer in [1, 50], got 0"),
+        ("huge fps", ["{flight}", "--fps", BIG], "fps: expected an integer in [1, 50], got " + BIG),
+        ("fps wrong type", ["{flight}", "--fps", "2.5"], "--fps: invalid int value: '2.5'"),
+        ("speed zero", ["{flight}", "--speed", "0"],
+         "speed: expected a number of flight seconds per second in [0.001, 1000], got 0.0"),
+        ("speed nan", ["{flight}", "--speed", "nan"], "speed: expected a number of flight seconds"),
+        ("speed empty", ["{flight}", "--speed", ""], "--speed: invalid float value: ''"),
+        ("too many frames", ["{flight}", "--speed", "0.001", "--fps", "50"],
+         "frames; expected at most 3,000 (raise the speed or lower the frame rate)"),
+        ("view", ["{flight}", "--view", "zoom"], "--view: invalid choice: 'zoom'"),
+    ],
     "modes": [
         ("missing value", ["--theta"], "--theta: expected one argument"),
         ("wrong type", ["--theta", "abc"], "--theta: expected an angle with a unit"),
@@ -290,6 +312,11 @@ def files(tmp_path_factory):
                        ("kappa_text", 'kappa = "stiff"\n')):
         f[name] = root / f"{name}.toml"
         f[name].write_text(text)
+    from test_animation import moving_flight
+
+    from moth.flight import save_flight
+
+    f["flight"] = save_flight(moving_flight(20), root / "flight.nc")
     f["other_nc"] = root / "other.nc"
     xr.Dataset({"v": ("t", np.arange(3.0))}).to_netcdf(f["other_nc"], engine="h5netcdf")
     # tracks: a good set, a corrupt .h5, a CSV with a non-numeric likelihood cell
@@ -385,7 +412,7 @@ def test_bad_input_is_one_named_line_and_exit_2(command, argv, expected, files, 
     argv = [a.format(**files) for a in argv]
     if command in ("fly", "sweep") and "--duration" not in argv:
         argv += ["--duration", "0.01"]
-    if command in ("fly", "sweep"):
+    if command in ("fly", "sweep", "animate"):
         argv += ["--no-progress"]
     with pytest.raises(SystemExit) if _argparse_error(expected) else _nothing() as exit_info:
         rc = cli.main([command, *argv])
