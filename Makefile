@@ -1,12 +1,12 @@
 # Every target sets itself up: a virtual environment in .venv with the package
-# installed in editable mode plus the dev/derive extras.
+# installed in editable mode plus the dev and docs extras.
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 JOBS   ?= 2
 
-.PHONY: help venv derive check-generated test demo bench lint clean
+.PHONY: help venv derive check-generated test demo bench lint docs clean
 
 help:
 	@echo "make demo            run the main job on small defaults (figures + summary in demo-out/)"
@@ -15,11 +15,12 @@ help:
 	@echo "make check-generated fail with a diff if generated/ is stale"
 	@echo "make bench           print the flight-engine benchmark table"
 	@echo "make lint            ruff (config in pyproject [tool.ruff])"
+	@echo "make docs            build the documentation site into docs/_build/html (offline; warnings are errors)"
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e ".[dev]"
+	$(PY) -m pip install --quiet -e ".[dev,docs]"
 	touch $(STAMP)
 
 venv: $(STAMP)
@@ -42,7 +43,13 @@ bench: $(STAMP)
 	$(PY) scripts/bench.py
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check moth derive tests scripts
+	$(VENV)/bin/ruff check moth derive tests scripts docs
+
+# The API pages, one per command and the notebook copy are generated into docs/ at each
+# build (docs/_ext/moth_docs.py; git-ignored); the notebook is executed.
+docs: $(STAMP)
+	$(PY) -m sphinx -b html -W --keep-going -q docs docs/_build/html
+	@echo "open docs/_build/html/index.html"
 
 clean:
-	rm -rf $(VENV) demo-out build *.egg-info
+	rm -rf $(VENV) demo-out build *.egg-info docs/_build docs/api docs/commands docs/notebooks

@@ -43,9 +43,22 @@ import numpy as np
 
 from moth.figstyle import MIN_FONT_PT, legend_beside
 
-__all__ = ["ARC_AT_MAX_DEG", "ARROW_AT_MAX", "FOLLOW_ABOVE", "FORMATS", "MAX_FRAMES", "TRAIL_S",
-           "AnimationResult", "animate", "check_path", "frame_times", "geometry", "snapshot",
-           "video_formats"]
+__all__ = [
+    "ARC_AT_MAX_DEG",
+    "ARROW_AT_MAX",
+    "FOLLOW_ABOVE",
+    "FOLLOW_HALF_WIDTH",
+    "FORMATS",
+    "MAX_FRAMES",
+    "TRAIL_S",
+    "AnimationResult",
+    "animate",
+    "check_path",
+    "frame_times",
+    "geometry",
+    "snapshot",
+    "video_formats",
+]
 
 #: Arrow length of the wing force at the box's largest F [body lengths].
 ARROW_AT_MAX = 1.0

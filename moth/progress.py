@@ -4,7 +4,7 @@ On a terminal :func:`progress` shows a tqdm bar with the rate and the ETA and
 leaves it visible when done. Off a terminal (a log file, a pipe, CI) it writes
 plain lines instead, never a carriage return: at most one every
 :data:`LINE_EVERY_S` (10 s), and only if something was done since the previous
-line, whatever the fraction done, plus a last line on :meth:`close`. A loop
+line, whatever the fraction done, plus a last line on :meth:`LineProgress.close`. A loop
 shorter than 10 s writes only that last line::
 
     sweep: 12/40 flights (30 %), 95 s elapsed, ETA 222 s

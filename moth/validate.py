@@ -27,6 +27,9 @@ import pathlib
 import numpy as np
 
 __all__ = [
+    "BYTES_PER_REPLAN",
+    "BYTES_PER_SAMPLE",
+    "HORIZON_MAX",
     "SEED_MAX",
     "available_memory",
     "choice",

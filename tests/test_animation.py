@@ -144,8 +144,8 @@ def test_mp4_without_imageio_ffmpeg_says_what_to_install(tmp_path, monkeypatch):
     ({"fps": 2.5}, r"fps: expected an integer in \[1, 50\], got 2.5"),
     ({"speed": 0}, r"speed: expected a number of flight seconds per second in \[0.001, 1000\]"),
     ({"speed": float("nan")}, r"speed: expected a number of flight seconds per second"),
-    ({"speed": 1e-3}, r"speed: 0.2 s of flight at ×0.001 and 20 frames/s is 4,001 frames; "
-                      r"expected at most 3,000"),
+    ({"speed": 1e-3}, (r"speed: 0.2 s of flight at ×0.001 and 20 frames/s is 4,001 frames; "
+                      r"expected at most 3,000")),
     ({"view": "zoom"}, r"view: expected one of auto, fixed, follow, got 'zoom'"),
 ])
 def test_bad_arguments_are_named(tmp_path, kw, message):

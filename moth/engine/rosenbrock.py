@@ -24,7 +24,7 @@ Wanner (IV.7.25) stage s solves (I − hγ J) U_s = hγ (g(y + Σ a_sj U_j) +
 factorised, here by LU without pivoting, in registers (S = I + O(hγ) with a
 dominant diagonal from the joint damper; a lane whose pivot falls below
 :data:`PIVOT_FLOOR` of its row gets NaN and so counts as diverged, see
-:func:`_factor`).
+``_factor``).
 
 Error estimate
 --------------

@@ -235,7 +235,7 @@ def write_figures(lm: LinearModel, outdir, prefix: str = "", input: str = "tau_a
         Created if missing.
     prefix : str
     input, output : str
-        The Bode pair (see :func:`bode`).
+        The Bode pair (see :func:`moth.modal.analysis.bode`).
 
     Returns
     -------

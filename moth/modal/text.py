@@ -20,7 +20,7 @@ __all__ = ["format_notebook", "format_report"]
 
 
 def format_report(rep: dict) -> str:
-    """A readable text table of a :func:`report` dict."""
+    """A readable text table of a :func:`moth.modal.analysis.report` dict."""
     p = rep["params"]
     lines = [
         f"Modal analysis ({p['treatment']}-{p['abdomen']}, K convention: {rep['k_convention']})",

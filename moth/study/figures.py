@@ -19,7 +19,7 @@ from moth.model import ABDOMENS, GROUPS, TREATMENTS
 #: A metric is drawn on a log axis when its largest positive value exceeds the smallest this much.
 LOG_SPREAD = 10.0
 
-__all__ = ["fig3", "fig3_compare", "timeseries"]
+__all__ = ["LOG_SPREAD", "fig3", "fig3_compare", "spread_needs_log", "timeseries"]
 
 
 def spread_needs_log(values) -> bool:
