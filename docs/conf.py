@@ -56,12 +56,20 @@ nitpick_ignore_regex = [
 
 html_theme = "pydata_sphinx_theme"
 html_title = f"moth {__version__}"
+html_static_path = ["_static"]
+html_css_files = ["moth.css"]
 html_theme_options = {
     "navigation_with_keys": False,
+    "header_links_before_dropdown": 5,
     "show_toc_level": 2,
-    "secondary_sidebar_items": ["page-toc"],
+    # the study reports' wide tables get the right-hand column's room
+    "secondary_sidebar_items": {"results/*/report": []},
     "footer_start": ["copyright"],
     "footer_end": [],
 }
+# No left sidebar on the pages that have no sub-pages (it would be an empty "Section Navigation").
+html_sidebars = {page: [] for page in (
+    "index", "usage", "notebooks/walkthrough", "configurations", "model", "decisions", "engine",
+    "study", "layout", "developing", "changelog", "citing")}
 html_show_sourcelink = False
 html_last_updated_fmt = None

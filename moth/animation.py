@@ -184,7 +184,7 @@ def _check(flight, fps, speed, view):
 
 def _box(flight):
     """The flight's control box; files from before the presets flew the default (§D7)."""
-    from moth.boxes import control_box
+    from moth.controller.boxes import control_box
 
     try:
         return flight.box

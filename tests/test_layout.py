@@ -132,9 +132,10 @@ def test_every_cited_decision_exists():
     assert len(cited) >= 10  # the code, README and CLI do cite it
 
 
-def test_readme_layout_table_lists_every_module():
+def test_layout_page_lists_every_module():
+    """docs/layout.md (the repository's layout table) has a row per folder naming each module."""
     rows = {}
-    for line in (ROOT / "README.md").read_text().splitlines():
+    for line in (ROOT / "docs" / "layout.md").read_text().splitlines():
         if line.startswith("| `moth/"):
             folder = line.split("`")[1]
             rows[folder] = line
@@ -143,8 +144,8 @@ def test_readme_layout_table_lists_every_module():
                 "commands", "generated"):
             continue
         folder = path.parent.relative_to(ROOT).as_posix() + "/"
-        assert folder in rows, f"README layout table has no row for {folder}"
-        assert f"`{path.stem}`" in rows[folder], f"README layout row {folder} lacks `{path.stem}`"
+        assert folder in rows, f"docs/layout.md has no row for {folder}"
+        assert f"`{path.stem}`" in rows[folder], f"docs/layout.md row {folder} lacks `{path.stem}`"
 
 
 def test_every_name_has_one_home():

@@ -1,6 +1,6 @@
 """Sphinx extension of the moth docs: the pages generated from the code at each build.
 
-At ``builder-inited`` it writes, into the (git-ignored) folders of ``docs/``:
+At ``config-inited`` (before Sphinx lists the sources) it writes, into the (git-ignored) folders of ``docs/``:
 
 * ``api/``: one page per public module of the ``moth`` package, found by walking
   the package (:func:`public_modules`), so a module that is added or moved gets
@@ -159,6 +159,13 @@ def api_page(name: str) -> str:
     return f"# `{name}`\n\n```{{eval-rst}}\n" + "\n".join(rst).rstrip() + "\n```\n"
 
 
+def _summary(name: str) -> str:
+    """The first sentence-line of a module's docstring, for the index table."""
+    doc = (importlib.import_module(name).__doc__ or "").strip().splitlines()
+    text = re.sub(r":\w+:`~?([^`]+)`", r"`\1`", doc[0] if doc else "")  # roles as code
+    return text.replace("``", "`").replace("|", "\\|")
+
+
 def write_api_pages(out: pathlib.Path, modules=None) -> list[pathlib.Path]:
     """One page ``out/<module>.md`` per module (:func:`api_page`) and ``out/index.md``."""
     out = _fresh(pathlib.Path(out))
@@ -179,7 +186,9 @@ def write_api_pages(out: pathlib.Path, modules=None) -> list[pathlib.Path]:
              "of the `moth` package, found by walking it. Units are in the docstrings "
              "(CGS inside the model, docs/decisions.md §D1)."), ""]
     for top, names in groups.items():
-        lines += [f"## `{top}`", "", "```{toctree}", ":maxdepth: 1", "", *names, "```", ""]
+        lines += [f"## `{top}`", "", "| module | what it holds |", "| --- | --- |"]
+        lines += [f"| [`{n}`]({n}.md) | {_summary(n)} |" for n in names]
+        lines += ["", "```{toctree}", ":hidden:", f":caption: {top}", "", *names, "```", ""]
     _write(out / "index.md", "\n".join(lines))
     return pages
 
@@ -273,7 +282,7 @@ def plain_bars(app, what, name, obj, options, lines) -> None:
 
 
 def setup(app):
-    app.connect("builder-inited", lambda app: generate(pathlib.Path(app.srcdir)))
+    app.connect("config-inited", lambda app, config: generate(pathlib.Path(app.srcdir)))
     app.connect("autodoc-process-docstring", module_sections_as_rubrics)
     app.connect("autodoc-process-docstring", plain_bars, priority=600)  # after numpydoc
     return {"parallel_read_safe": True, "parallel_write_safe": True}
