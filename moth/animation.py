@@ -24,7 +24,8 @@ Frame k shows the flight at time t0 + k · speed / fps: the state recorded at th
 latest re-plan at or before that time (one every 5 ms) and the controls held from
 it, without interpolation. At ``speed=1`` the video plays in real time; 0.25 is
 four times slower. The figure is drawn once and only the moving artists are
-redrawn per frame (blitting), so a 10 s flight at 20 frames/s renders in seconds.
+redrawn per frame (blitting; a view that follows the moth redraws its axes), so a 10 s
+flight at 20 frames/s renders in seconds.
 
 Examples
 --------
@@ -41,7 +42,7 @@ import time
 
 import numpy as np
 
-from moth.figstyle import MIN_FONT_PT, legend_beside
+from moth.figstyle import MIN_FONT_PT
 
 __all__ = [
     "ARC_AT_MAX_DEG",
@@ -390,8 +391,13 @@ class _Scene:
                    label=f"goal, last {TRAIL_S:g} s"),
             Line2D([], [], color="0.5", lw=0.8, ls="--", label=f"joint, last {TRAIL_S:g} s"),
         ]
-        legend_beside(self.ax, handles=handles, title="torque arcs: counter-clockwise = +",
-                      title_fontsize=MIN_FONT_PT, labelspacing=0.7, alignment="left")
+        # a figure legend beside the axes (as moth.figstyle.legend_beside places it): not part
+        # of the axes, so a view that follows the moth redraws the axes without it
+        left, bottom, width, height = _AXES
+        self.fig.legend(handles=handles, loc="upper left", bbox_to_anchor=(left + width + 0.01,
+                        bottom + height), borderaxespad=0.0, frameon=False, fontsize=MIN_FONT_PT,
+                        title="torque arcs: counter-clockwise = +", title_fontsize=MIN_FONT_PT,
+                        labelspacing=0.7, alignment="left")
 
     # ------------------------------------------------------------------ one frame
     def _arc(self, name: str, arc: dict) -> None:
@@ -570,21 +576,21 @@ def animate(flight, path, fps: int = 20, speed: float = 1.0, view: str = "auto",
     def write(tmp):
         add, close = _gif_writer(tmp, fps) if suffix == ".gif" else _mp4_writer(tmp, fps,
                                                                                   (width, height))
-        canvas, fig = scene.canvas, scene.fig
-        if not scene.follow:
-            for a in scene.moving:
-                a.set_animated(True)
-            canvas.draw()
-            background = canvas.copy_from_bbox(fig.bbox)
+        canvas, fig, ax = scene.canvas, scene.fig, scene.ax
+        # the static part is drawn once: everything but the moving artists (a fixed view), or
+        # everything but the axes (a view that follows the moth: its ticks move too)
+        for a in scene.moving:
+            a.set_animated(not scene.follow)
+        ax.set_visible(not scene.follow)
+        canvas.draw()
+        background = canvas.copy_from_bbox(fig.bbox)
+        ax.set_visible(True)
         with progress_bar(len(times), "animate", unit="frame", enabled=progress) as bar:
             for t in times:
                 scene.update(float(t))
-                if scene.follow:
-                    canvas.draw()
-                else:
-                    canvas.restore_region(background)
-                    for a in scene.moving:
-                        fig.draw_artist(a)
+                canvas.restore_region(background)
+                for a in [ax] if scene.follow else scene.moving:
+                    fig.draw_artist(a)
                 add(np.asarray(canvas.buffer_rgba())[..., :3])
                 bar.update()
         close()

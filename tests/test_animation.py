@@ -94,7 +94,7 @@ def test_arcs_scale_to_the_flights_box():
     x, y = arc.get_xdata(), arc.get_ydata()
     angles = np.unwrap(np.arctan2(y - f.states[0, 1], x - f.states[0, 0]))
     assert math.degrees(angles[-1] - angles[0]) == pytest.approx(0.1 * animation.ARC_AT_MAX_DEG)
-    text = " ".join(t.get_text() for t in ax.get_legend().get_texts())
+    text = " ".join(t.get_text() for t in fig.legends[0].get_texts())
     assert "1,000,000 dyn·cm" in text and "control box authors-code" in fig.get_suptitle()
 
 
