@@ -1,7 +1,7 @@
 """The controller's settings: samples, horizon, executed fraction, selection tiers, tolerance, weights.
 
 One frozen, validated value (:class:`Settings`), part of every
-``moth.configuration.Configuration``. The loss weights of Table A3 by state
+:class:`moth.configuration.Configuration`. The loss weights of Table A3 by state
 variable (docs/decisions.md §D8) are :data:`WEIGHTS`.
 
 Which settings decide a flight
