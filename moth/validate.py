@@ -264,7 +264,7 @@ def flight_arguments(params, duration, samples, horizon, execute, seed_value, we
     y0 : array (8,), optional
         Initial state, finite; default at rest with θ₀, φ₀ of ``params``.
     known_weights : collection of str
-        The loss-weight names (:data:`moth.controller.tracker.WEIGHTS`).
+        The loss-weight names (:data:`moth.controller.settings.WEIGHTS`).
 
     Raises
     ------

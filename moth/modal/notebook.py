@@ -355,7 +355,7 @@ def coefficient_arrays(v: Values, forms=frozenset()):
     A1 : ndarray, shape (4, 12)
         Their linear coefficients, columns in the order of :data:`VARIABLES`: central
         differences, exact because the residuals are affine along each variable at the
-        expansion point (:data:`_STEP`).
+        expansion point (``_STEP``).
     """
     forms = _check_forms(forms)
     z0 = np.zeros(12)
@@ -465,7 +465,7 @@ def project_reading(M, K) -> tuple:
     Returns
     -------
     (float, str)
-        The signed frequency of :meth:`moth.modal.UndampedModes.lowest_nonzero_hz`
+        The signed frequency of :attr:`moth.modal.analysis.UndampedModes.lowest_nonzero_hz`
         and the mode's kind ("oscillatory", "unstable", "complex").
     """
     modes = modes_of(M, K)

@@ -63,7 +63,7 @@ def write_manifest(out, manifest: dict) -> None:
 
 
 def manifest_design(manifest: dict, where="manifest.json") -> Design | None:
-    """The :class:`Design` a manifest records.
+    """The :class:`~moth.study.design.Design` a manifest records.
 
     A first-format manifest (``moth-sweep/1``, before configurations) recorded the paper's
     groups and the controller's options; its design is those groups of ``paper-2022`` with
