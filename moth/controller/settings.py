@@ -16,7 +16,7 @@ Examples
 >>> from moth.controller.settings import Settings
 >>> s = Settings()
 >>> s.samples, s.horizon, s.execute, s.tiers
-(2500, 0.02, 0.25, [(10, 50.0), (20, 20.0), (40, 20.0), (80, 10.0)])
+(2500, 0.02, 0.25, [(10, 150.0), (20, 500.0), (40, 200.0), (80, 200.0)])
 >>> Settings(screen_steps=0).tiers  # every sample at the accurate setting
 []
 """
