@@ -350,7 +350,7 @@ def load_dlc(
 
     Notes
     -----
-    The file is read here (:func:`_read_dlc`: a CSV's header is checked first, an
+    The file is read here (``_read_dlc``: a CSV's header is checked first, an
     ``.h5`` is inspected with h5py and refused if reading it would unpickle code,
     :func:`check_h5`), its rows put in frame order by the frame index (each frame
     once; a frame missing between the first and the last is a missing point), then
