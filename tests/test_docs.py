@@ -54,15 +54,25 @@ def test_every_public_module_has_an_api_page(ext, tmp_path):
         assert f".. automodule:: {page.stem}\n" in page.read_text()
 
 
-def test_api_pages_document_own_members_and_link_reexports(ext):
-    own, reexported = ext.module_members("moth.modal")
-    assert own == [] and ("function", "linear_model", "moth.modal.analysis.linear_model") in reexported
+def test_api_pages_document_own_members_and_link_reexports(ext, tmp_path, monkeypatch):
     own, reexported = ext.module_members("moth.dynamics")
-    assert ("function", "rhs") in own
-    assert ("data", "STATE_NAMES", "moth.generated.STATE_NAMES") in reexported
-    page = ext.api_page("moth.dynamics")
-    assert ".. autofunction:: moth.dynamics.rhs" in page
-    assert "The same object as :py:data:`moth.generated.STATE_NAMES`." in page
+    assert ("function", "rhs") in own and ("data", "STATE_UNITS") in own and not reexported
+    assert ".. autofunction:: moth.dynamics.rhs" in ext.api_page("moth.dynamics")
+    # moth has one home per name (tests/test_layout.py); a package that re-exports gets links
+    pkg = tmp_path / "docpkg"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text('"""A package."""\nfrom docpkg.a import LIMIT, f\n\n'
+                                     '__all__ = ["LIMIT", "f", "g"]\n\n\n'
+                                     'def g():\n    """Its own."""\n')
+    (pkg / "a.py").write_text('"""A module."""\n__all__ = ["LIMIT", "f"]\n#: A limit.\n'
+                              'LIMIT = 3\n\n\ndef f():\n    """Defined here."""\n')
+    monkeypatch.syspath_prepend(str(tmp_path))
+    own, reexported = ext.module_members("docpkg")
+    assert own == [("function", "g")]
+    assert reexported == [("data", "LIMIT", "docpkg.a.LIMIT"), ("function", "f", "docpkg.a.f")]
+    page = ext.api_page("docpkg")
+    assert ".. autofunction:: docpkg.g" in page
+    assert "The same object as :py:func:`docpkg.a.f`." in page
 
 
 def test_every_command_has_a_page_with_its_help(ext, tmp_path):
