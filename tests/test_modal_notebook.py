@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from moth import cli, modal
+from moth import cli
+from moth.modal import analysis as modal
 from moth.modal import notebook
 from moth.model import params
 

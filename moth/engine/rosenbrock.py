@@ -1,6 +1,6 @@
 """Lane-blocked ROS34PW2 (and RK4) rollouts: the compiled core of :mod:`moth.engine.integrate`.
 
-Samples are processed in blocks of :data:`LANES`, stored structure-of-arrays
+Samples are processed in blocks of :data:`~moth.generated.lanes.LANES`, stored structure-of-arrays
 in flat arrays (entry k of a lane at ``y[k * LANES + lane]``, LANES a
 compile-time constant), so every loop over a block's lanes is straight-line
 arithmetic that LLVM vectorises (AVX2/AVX-512): with a literal row stride it

@@ -46,7 +46,7 @@ central differences, which are exact here: the residuals are of degree two,
 their only second-degree terms are products of an acceleration and an angle,
 and at the expansion point one factor of each is zero, so along each variable
 they are affine. The same transcription with the correct forms and the project's
-parameters gives the generated M, C, K of :func:`moth.modal.linear_model`, so
+parameters gives the generated M, C, K of :func:`moth.modal.analysis.linear_model`, so
 the walk (:func:`walk`) starts exactly at the project's recipe.
 
 Units are CGS (cm, g, s, dyn, rad); frequencies in Hz. Why this is read so and
@@ -600,7 +600,7 @@ def walk(p: Params | None = None, nb: NotebookParameters | None = None) -> list[
 
     Row 0 is the project's recipe (docs/decisions.md §D10) computed by the same
     transcription with the correct forms (its M, C, K equal
-    :func:`moth.modal.linear_model`'s); row k adds step k to the steps before it,
+    :func:`moth.modal.analysis.linear_model`'s); row k adds step k to the steps before it,
     so the last row is the notebook's recipe. Until the ``reading`` step the
     frequency is the project's reading (:func:`project_reading`: the lowest
     non-rigid mode, negative for ω² < 0); from it on, the notebook's

@@ -1,6 +1,6 @@
 """Readable text table of a modal-analysis report.
 
-:func:`format_report` turns the JSON-ready dict of :func:`moth.modal.report`
+:func:`format_report` turns the JSON-ready dict of :func:`moth.modal.analysis.report`
 into a plain-text table: the lowest nonzero undamped frequency beside the
 paper's, the undamped modes and their shapes, the damped poles, the matrices
 M, C, K at the operating point, the assumptions and the sensitivity rows.
