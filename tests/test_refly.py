@@ -1,14 +1,39 @@
-"""A committed study flight re-flies bit for bit from its manifest (docs/results/)."""
+"""Flights of the committed studies re-fly bit for bit (docs/results/).
+
+- A whole flight from its manifest: fa-regular run 0 of ``paper-text-10x10s``, flown
+  again from the configuration its manifest records, gives the same per-flight means.
+- One flight of each committed study, cut short: ``tests/data/refly.npz`` holds the
+  first 300 re-plans (controls, states, predicted end states, losses; float64) of
+  ``paper-text-10x10s`` fa-regular run 0 and ``authors-code-40x10s`` fs-regular run 0,
+  seeds from the studies' flights.csv. It was written by ``scripts/refly_reference.py``
+  at commit 7ecb1ce (the engine that flew both studies: re-flown whole at that commit,
+  run 0 of fa-regular of both studies and fs-regular of authors-code-40x10s reproduce
+  their rows' tracking_error_mean and cost_of_transport_mean exactly). The first k
+  re-plans of a flight do not depend on its duration, so these are the studies' flights
+  cut short.
+
+A change to the engine or the selection that changes these bits changes the studies'
+flights: it must re-fly the studies and rewrite the reference
+(``scripts/refly_reference.py``). The superseded ``study-5x10s`` was flown before the
+certified selection and is not expected to re-fly.
+"""
 
 import pathlib
 
+import numpy as np
 import pandas as pd
+import pytest
 
+from moth.configuration import configuration
 from moth.controller.tracker import fly
 from moth.study.design import flight_seed
 from moth.study.records import manifest_design, read_manifest
 
 RESULTS = pathlib.Path(__file__).parents[1] / "docs" / "results"
+DATA = pathlib.Path(__file__).resolve().parent / "data" / "refly.npz"
+REF = dict(np.load(DATA))
+FLIGHTS = sorted({k.rsplit("/", 1)[0] for k in REF if k.count("/") == 3})
+BOX = {"paper-text-10x10s": "paper-text", "authors-code-40x10s": "authors-code"}
 
 
 def test_a_committed_paper_flight_refies_bit_for_bit():
@@ -24,3 +49,19 @@ def test_a_committed_paper_flight_refies_bit_for_bit():
     s = f.summary()
     for key in ("tracking_error_mean", "cost_of_transport_mean", "tracking_error_authors_mean"):
         assert s[key] == row[key], key
+
+
+def test_every_committed_study_has_a_reference_flight():
+    studies = {p.parent.name for p in RESULTS.glob("*/flights.csv")} - {"study-5x10s"}
+    assert studies == {f.split("/")[0] for f in FLIGHTS} == set(BOX)
+
+
+@pytest.mark.parametrize("key", FLIGHTS)
+def test_study_flight_reflies_bit_for_bit(key):
+    study, group, _run = key.split("/")
+    treatment, abdomen = group.split("-")
+    n = int(REF["replans"])
+    config = configuration("paper-2022", box=BOX[study], treatment=treatment, abdomen=abdomen)
+    f = fly(config, duration=n * 0.005, seed=int(REF[f"{key}/seed"]))
+    for name in ("controls", "states", "predicted", "loss"):
+        np.testing.assert_array_equal(getattr(f, name), REF[f"{key}/{name}"], err_msg=name)

@@ -1,0 +1,69 @@
+"""Write tests/data/refly.npz: the first re-plans of one flight of each committed study.
+
+For each committed (not superseded) study under docs/results/, one flight is named
+below by group and run; its seed is read from the study's flights.csv. The flight's
+first ``--replans`` re-plans are flown with the code of this checkout (the first k
+re-plans of a flight do not depend on its duration: re-plan k draws from
+``SeedSequence(seed, spawn_key=(k,))``) and their controls, states, predicted end
+states and losses are stored. ``tests/test_refly.py`` re-flies them and demands
+the same bits.
+
+Run this only in a change that is meant to change the flights (and then re-fly the
+studies): ``python scripts/refly_reference.py [--replans 300]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import pathlib
+import subprocess
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+#: (study folder, group, run) of the flight re-flown from each committed study.
+FLIGHTS = (("paper-text-10x10s", "fa-regular", 0), ("authors-code-40x10s", "fs-regular", 0))
+OUT = ROOT / "tests" / "data" / "refly.npz"
+
+
+def study_row(study: str, group: str, run: int) -> dict:
+    """The row of ``group``, ``run`` in docs/results/STUDY/flights.csv."""
+    path = ROOT / "docs" / "results" / study / "flights.csv"
+    with open(path, newline="") as fh:
+        for row in csv.DictReader(fh):
+            if row["group"] == group and int(row["run"]) == run:
+                return row
+    raise ValueError(f"{path}: no flight of group {group!r}, run {run}")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--replans", type=int, default=300)
+    args = ap.parse_args(argv)
+
+    from moth.controller.tracker import fly
+    from moth.io import atomic_write
+    from moth.model import params
+
+    commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True,
+                            text=True, check=True).stdout.strip()
+    data = {"replans": np.int64(args.replans), "commit": np.str_(commit)}
+    for study, group, run in FLIGHTS:
+        row = study_row(study, group, run)
+        treatment, abdomen = group.split("-")
+        f = fly(params(treatment, abdomen), duration=args.replans * 0.005, samples=2500,
+                seed=int(row["seed"]), box=row["box"])
+        key = f"{study}/{group}/{run}"
+        data[f"{key}/seed"] = np.uint64(int(row["seed"]))
+        for name in ("controls", "states", "predicted", "loss"):
+            data[f"{key}/{name}"] = getattr(f, name)
+        print(f"{key}: {len(f.loss)} re-plans, seed {row['seed']}, box {row['box']}")
+    atomic_write(OUT, lambda path: np.savez_compressed(path, **data))
+    print(f"wrote {OUT} at commit {commit}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
