@@ -49,39 +49,60 @@ import dataclasses
 
 import numpy as np
 
-from moth.engine.integrate import ACCURATE_TOL, block_size, rollout
+from moth.engine.integrate import ACCURATE_TOL, block_size, body_controls, rollout
 from moth.model import Params
 
-__all__ = ["MID_STEPS", "SCREEN_STEPS", "Selection", "ladder", "loss_bounds", "safety_for", "select",
-           "weighted_loss"]
+__all__ = ["MARGIN", "MID_STEPS", "SCREEN_STEPS", "UNDERESTIMATE", "Selection", "ladder",
+           "loss_bounds", "safety_for", "select", "weighted_loss"]
 
 #: Fixed steps per 20 ms of the first tier (all samples).
-SCREEN_STEPS = 10
+SCREEN_STEPS = 5
 #: Fixed steps per 20 ms of the last cheap tier; the tiers between double the steps.
 MID_STEPS = 80
 _JAC_EVERY = 10
+_INF = float("inf")
+
+#: The worst underestimate of the accumulated error estimate E, by fixed steps per 20 ms:
+#: max |cheap − accurate|_k / E_k per state component k (x, y, θ, φ, ẋ, ẏ, θ̇, φ̇) over
+#: 2500 samples at each of 64 states of real flights of all eight groups under both control
+#: boxes (``scripts/safety_factors.py --states 4``). φ and φ̇ are not weighed by the loss and
+#: not measured (inf).
+UNDERESTIMATE = {
+    4: (13.0, 13.3, 13.4, _INF, 1017.9, 313.5, 645.5, _INF),
+    5: (18.0, 16.4, 11.3, _INF, 274.0, 135.0, 180.5, _INF),
+    6: (19.1, 18.4, 14.9, _INF, 261.6, 113.6, 193.2, _INF),
+    8: (21.4, 24.2, 16.1, _INF, 259.4, 95.5, 51.7, _INF),
+    10: (24.9, 30.4, 17.4, _INF, 84.2, 125.2, 40.6, _INF),
+    20: (32.6, 39.4, 4.4, _INF, 94.5, 75.5, 4.4, _INF),
+    40: (9.1, 63.7, 1.6, _INF, 12.4, 104.0, 2.0, _INF),
+    80: (1.2, 55.3, 0.3, _INF, 2.4, 66.0, 0.4, _INF),
+}
+#: Safety factor = MARGIN × the worst underestimate measured.
+MARGIN = 2.0
 
 
-def safety_for(steps: int, horizon: float = 0.02) -> float:
-    """Safety factor on the error estimate at ``steps`` fixed steps per ``horizon``.
+def safety_for(steps: int, horizon: float = 0.02) -> np.ndarray:
+    """Safety factors (8,) on the error estimate at ``steps`` fixed steps per ``horizon``.
 
-    150 below 20 steps per 20 ms, 500 below 40, 200 from 40 on. The embedded
-    estimate falls below the true error of single state components by at most
-    65× at 10 steps, 249× at 20, 74× at 40 and 84× at 80 per 20 ms (worst of 2500
-    samples at two states of a real flight in every regime of
-    ``tests/test_certification_regimes.py``: the paper's groups under both boxes,
-    ``code-2019`` and the extremes of the authors' Paper II grid; the stiffest,
-    ``code-2019``'s reduced abdomen and the half-size moth, need the most), so each
-    factor keeps a margin of about 2× (docs/decisions.md §D13). The factors change
-    only the cost, never the winner, while they hold.
+    :data:`MARGIN` × the worst underestimate measured (:data:`UNDERESTIMATE`) per state
+    component, at least 1. Between two measured step counts (per 20 ms) the larger factor
+    of the two is taken, at or beyond the last one that of the last two; below the first,
+    inf (no sample is left out on such a tier).
     """
     per_20ms = steps * 0.02 / horizon
-    return 150.0 if per_20ms < 20 else (500.0 if per_20ms < 40 else 200.0)
+    known = sorted(UNDERESTIMATE)
+    if per_20ms < known[0]:
+        return np.full(8, np.inf)
+    below = [k for k in known if k <= per_20ms]
+    above = [k for k in known if k >= per_20ms]
+    pair = (below[-1], above[0]) if above else (known[-2], known[-1])
+    worst = np.maximum(np.array(UNDERESTIMATE[pair[0]]), np.array(UNDERESTIMATE[pair[1]]))
+    return np.maximum(MARGIN * worst, 1.0)
 
 
 def ladder(screen_steps: int | None = SCREEN_STEPS, mid_steps: int | None = MID_STEPS,
            horizon: float = 0.02) -> list:
-    """The cheap tiers [(steps, safety), ...]: screen_steps, doubled up to mid_steps.
+    """The cheap tiers [(steps, safety (8,)), ...]: screen_steps, doubled up to mid_steps.
 
     ``screen_steps=None`` gives no cheap tier (every sample accurate); ``mid_steps=None``
     (or ≤ screen_steps) gives the first tier alone.
@@ -139,14 +160,14 @@ def weighted_loss(end, goal, w) -> np.ndarray:
 
 
 def loss_bounds(end, err, goal, w, safety):
-    """Lower and upper bounds of the loss Σ w_k (s_k − g_k)² given |error_k| ≤ safety · err_k.
+    """Lower and upper bounds of the loss Σ w_k (s_k − g_k)² given |error_k| ≤ safety_k · err_k.
 
     ``end`` and ``err`` (N, 8), goal (8,) (entries with w_k = 0 are ignored,
-    NaN allowed there), w (8,). Rows that are not finite get [0, inf).
+    NaN allowed there), w (8,), safety a number or (8,). Rows that are not finite get [0, inf).
     """
     mask = w > 0
     dev = np.abs(end[:, mask] - goal[mask])
-    delta = safety * err[:, mask]
+    delta = np.broadcast_to(safety, (8,))[mask] * err[:, mask]
     lo = (np.maximum(dev - delta, 0.0) ** 2) @ w[mask]
     hi = ((dev + delta) ** 2) @ w[mask]
     bad = ~(np.isfinite(lo) & np.isfinite(hi))
@@ -200,9 +221,10 @@ def select(y, u, goal, params: Params, horizon: float, execute: float, w, *,
     """
     if tiers is None:
         tiers = ladder(screen_steps, mid_steps, horizon)
-    tiers = [(int(s), float(f)) for s, f in tiers]
+    tiers = [(int(s), np.broadcast_to(np.asarray(f, dtype=np.float64), (8,))) for s, f in tiers]
     last = len(tiers)  # the accurate tier
     n = u.shape[0]
+    ub = body_controls(u)  # once for all tiers (row for row the same numbers)
     lo = np.zeros(n)
     hi = np.full(n, np.inf)
     tier = np.zeros(n, dtype=np.int64)  # the next tier each sample goes to; last + 1: done
@@ -222,14 +244,15 @@ def select(y, u, goal, params: Params, horizon: float, execute: float, w, *,
         if k < last:
             steps, factor = tiers[k]
             r = rollout(y, u[batch], horizon, params, steps=steps,
-                        jac_every=min(_JAC_EVERY, steps), full=True)
+                        jac_every=min(_JAC_EVERY, steps), full=True, ub=ub[batch])
             lo[batch], hi[batch] = loss_bounds(r.end, r.err, goal, w, factor)
             spin[batch] = np.nan_to_num(np.max(np.abs(r.end[:, 6:]), axis=1), nan=np.inf)
             if k == 0:
                 diverged = int(np.sum(~r.ok))
         else:
             batch = _cost_order(batch, spin[batch])
-            r = rollout(y, u[batch], horizon, params, tol=tol, fractions=(execute,), full=True)
+            r = rollout(y, u[batch], horizon, params, tol=tol, fractions=(execute,), full=True,
+                        ub=ub[batch])
             la = weighted_loss(r.end, goal, w)
             la[~r.ok] = np.inf
             lo[batch] = la

@@ -123,7 +123,7 @@ def block_size(n: int) -> int:
 
 def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
             fractions=(), method: str = "ros34pw2", full: bool = False, jac_every: int = 1,
-            tol: float | None = None):
+            tol: float | None = None, ub=None):
     """Integrate N samples with constant controls over ``duration`` seconds.
 
     Parameters
@@ -157,6 +157,9 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
         Error-controlled steps instead: a step is accepted when its embedded
         error estimate is ≤ ``tol`` in every component scaled by 1 cm, 1 rad,
         100 cm/s, 100 rad/s. :data:`ACCURATE_TOL` is the accurate setting.
+    ub : array, shape (N, 4), optional
+        ``body_controls(u)``, when the caller has it already (the selection computes
+        it once per re-plan for all its tiers); not checked against ``u``.
 
     Returns
     -------
@@ -218,20 +221,26 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
     ok = np.empty(n, dtype=np.bool_)
     err = np.empty((n, 8))
     nst = np.empty(n, dtype=np.int64)
-    ub = body_controls(u)
+    if ub is None:
+        ub = body_controls(u)
+    elif ub.shape != u.shape or ub.dtype != np.float64 or not ub.flags.c_contiguous:
+        raise ValueError(f"ub: expected a C-contiguous float64 array of shape {u.shape}")
     c = constants(params)
     gam, a, C, m, e = rosenbrock.ROS34PW2
     block = block_size(n)
+    serial = -(-n // block) == 1  # one block: no thread start-up (the same bits)
     if tol is not None:
         t_rec = np.array([f * duration for f in marks])
-        rosenbrock.adaptive_batch(y0, ub, c, t_rec, float(tol), duration / 50.0, MAX_STEPS, out, ok,
-                                  err, nst, gam, a, C, m, e, block)
+        run = rosenbrock.adaptive_serial if serial else rosenbrock.adaptive_batch
+        run(y0, ub, c, t_rec, float(tol), duration / 50.0, MAX_STEPS, out, ok, err, nst, gam, a,
+            C, m, e, block)
     else:
         steps = int(steps)
         record = np.array([round(f * steps) for f in marks], dtype=np.int64)
         if method == "ros34pw2":
-            rosenbrock.fixed_batch(y0, ub, c, duration / steps, steps, record, out, ok, err,
-                                   int(jac_every), full, gam, a, C, m, e, block)
+            run = rosenbrock.fixed_serial if serial else rosenbrock.fixed_batch
+            run(y0, ub, c, duration / steps, steps, record, out, ok, err, int(jac_every), full,
+                gam, a, C, m, e, block)
         else:
             rosenbrock.rk4_batch(y0, ub, c, duration / steps, steps, record, out, ok, block)
             err[:] = np.where(ok[:, None], np.nan, np.inf)

@@ -53,7 +53,9 @@ __all__ = [
     "ROS34PW2",
     "SCALE",
     "adaptive_batch",
+    "adaptive_serial",
     "fixed_batch",
+    "fixed_serial",
     "rk4_batch",
 ]
 
@@ -505,6 +507,46 @@ def _copy(src, dst, rows, n):
             dst[k * _L + lane] = src[k * _L + lane]
 
 
+@compiled
+def _fixed_block(b, y0, ub_in, c, h, nsteps, record, out, ok, err, jac_every, with_err, gam, a, C,
+                 m, e, block):
+    """Block b of :func:`fixed_batch` (samples b·block … b·block + block − 1)."""
+    N = y0.shape[0]
+    nrec = record.shape[0]
+    lo = b * block
+    n = min(block, N - lo)
+    w = _work()
+    y = np.zeros(8 * _L)
+    ub = np.zeros(4 * _L)
+    Eq = np.zeros(4 * _L)
+    Ev = np.zeros(4 * _L)
+    hg = np.full(_L, h * gam)
+    bad = np.zeros(_L, dtype=np.int64)
+    _load(y0, ub_in, lo, n, y, ub)
+    ri = 0
+    while ri < nrec and record[ri] == 0:
+        _store(y, lo, n, out, ri)
+        ri += 1
+    for step in range(1, nsteps + 1):
+        _ros_step(y, ub, c, hg, gam, a, C, m, e, (step - 1) % jac_every == 0, w, n)
+        _copy(w[12], y, 8, n)
+        if with_err:
+            d = w[13]
+            for i in range(4):
+                for lane in range(n):
+                    Ev[i * _L + lane] += abs(d[(4 + i) * _L + lane])
+                    Eq[i * _L + lane] += abs(d[i * _L + lane]) + h * Ev[i * _L + lane]
+        _finite_lanes(y, bad, n)
+        while ri < nrec and record[ri] == step:
+            _store(y, lo, n, out, ri)
+            ri += 1
+    for lane in range(n):
+        ok[lo + lane] = bad[lane] == 0
+        for k in range(4):
+            err[lo + lane, k] = Eq[k * _L + lane] if bad[lane] == 0 else math.inf
+            err[lo + lane, 4 + k] = Ev[k * _L + lane] if bad[lane] == 0 else math.inf
+
+
 @compiled(parallel=True)
 def fixed_batch(
     y0, ub_in, c, h, nsteps, record, out, ok, err, jac_every, with_err, gam, a, C, m, e, block
@@ -515,44 +557,116 @@ def fixed_batch(
     ok[i] is False where sample i became non-finite; with ``with_err`` the
     accumulated error estimate E goes to err (N, 8). Samples go to blocks of
     ``block`` ≤ LANES lanes (fewer for small batches, so that every thread has
-    work; a sample's result does not depend on its block).
+    work; a sample's result does not depend on its block). The blocks run in
+    parallel; :func:`fixed_serial` runs them in this thread (the same bits).
     """
-    N = y0.shape[0]
-    nblocks = (N + block - 1) // block
-    nrec = record.shape[0]
+    nblocks = (y0.shape[0] + block - 1) // block
     for b in prange(nblocks):
-        lo = b * block
-        n = min(block, N - lo)
-        w = _work()
-        y = np.zeros(8 * _L)
-        ub = np.zeros(4 * _L)
-        Eq = np.zeros(4 * _L)
-        Ev = np.zeros(4 * _L)
-        hg = np.full(_L, h * gam)
-        bad = np.zeros(_L, dtype=np.int64)
-        _load(y0, ub_in, lo, n, y, ub)
-        ri = 0
-        while ri < nrec and record[ri] == 0:
-            _store(y, lo, n, out, ri)
-            ri += 1
-        for step in range(1, nsteps + 1):
-            _ros_step(y, ub, c, hg, gam, a, C, m, e, (step - 1) % jac_every == 0, w, n)
-            _copy(w[12], y, 8, n)
-            if with_err:
-                d = w[13]
+        _fixed_block(b, y0, ub_in, c, h, nsteps, record, out, ok, err, jac_every, with_err, gam,
+                     a, C, m, e, block)
+
+
+@compiled
+def fixed_serial(
+    y0, ub_in, c, h, nsteps, record, out, ok, err, jac_every, with_err, gam, a, C, m, e, block
+):
+    """:func:`fixed_batch` in the calling thread (no thread start-up: for one-block batches)."""
+    nblocks = (y0.shape[0] + block - 1) // block
+    for b in range(nblocks):
+        _fixed_block(b, y0, ub_in, c, h, nsteps, record, out, ok, err, jac_every, with_err, gam,
+                     a, C, m, e, block)
+
+
+@compiled
+def _adaptive_block(b, y0, ub_in, c, t_rec, tol, h0, max_steps, out, ok, err, nsteps, gam, a, C,
+                    m, e, block):
+    """Block b of :func:`adaptive_batch` (samples b·block … b·block + block − 1)."""
+    N = y0.shape[0]
+    nrec = t_rec.shape[0]
+    T = t_rec[nrec - 1]
+    hmin = 1e-12 * T
+    lo = b * block
+    n = min(block, N - lo)
+    w = _work()
+    y = np.zeros(8 * _L)
+    ub = np.zeros(4 * _L)
+    Eq = np.zeros(4 * _L)
+    Ev = np.zeros(4 * _L)
+    t = np.zeros(_L)
+    hnext = np.full(_L, h0)
+    hstep = np.empty(_L)
+    hg = np.empty(_L)
+    ri = np.zeros(_L, dtype=np.int64)
+    done = np.zeros(_L, dtype=np.int64)
+    bad = np.zeros(_L, dtype=np.int64)
+    count = np.zeros(_L, dtype=np.int64)
+    _load(y0, ub_in, lo, n, y, ub)
+    for lane in range(n):
+        while ri[lane] < nrec and t_rec[ri[lane]] <= 0.0:
+            for k in range(8):
+                out[lo + lane, ri[lane], k] = y[k * _L + lane]
+            ri[lane] += 1
+        if ri[lane] == nrec:
+            done[lane] = 1
+    remaining = 0
+    for lane in range(n):
+        remaining += 1 - done[lane]
+    while remaining > 0:
+        # Lanes past the last unfinished one are not computed (put the costliest
+        # samples first and the block shrinks as they finish; results are unchanged).
+        active = n
+        while active > 0 and done[active - 1] == 1:
+            active -= 1
+        for lane in range(active):
+            target = t_rec[min(ri[lane], nrec - 1)]
+            hl = min(hnext[lane], target - t[lane])
+            hstep[lane] = hl if done[lane] == 0 else hnext[lane]
+            hg[lane] = hstep[lane] * gam
+        _ros_step(y, ub, c, hg, gam, a, C, m, e, True, w, active)
+        y1, d = w[12], w[13]
+        remaining = 0
+        for lane in range(active):
+            if done[lane] == 1:
+                continue
+            en = 0.0
+            for k in range(8):
+                en = max(en, abs(d[k * _L + lane]) / (tol * _SCALE[k]))
+            hl = hstep[lane]
+            if en <= 1.0:  # accept (NaN is never accepted)
+                for k in range(8):
+                    y[k * _L + lane] = y1[k * _L + lane]
                 for i in range(4):
-                    for lane in range(n):
-                        Ev[i * _L + lane] += abs(d[(4 + i) * _L + lane])
-                        Eq[i * _L + lane] += abs(d[i * _L + lane]) + h * Ev[i * _L + lane]
-            _finite_lanes(y, bad, n)
-            while ri < nrec and record[ri] == step:
-                _store(y, lo, n, out, ri)
-                ri += 1
-        for lane in range(n):
-            ok[lo + lane] = bad[lane] == 0
-            for k in range(4):
-                err[lo + lane, k] = Eq[k * _L + lane] if bad[lane] == 0 else math.inf
-                err[lo + lane, 4 + k] = Ev[k * _L + lane] if bad[lane] == 0 else math.inf
+                    Ev[i * _L + lane] += abs(d[(4 + i) * _L + lane])
+                    Eq[i * _L + lane] += abs(d[i * _L + lane]) + hl * Ev[i * _L + lane]
+                t[lane] += hl
+                count[lane] += 1
+                target = t_rec[ri[lane]]
+                if t[lane] >= target * (1.0 - 1e-13):
+                    t[lane] = target
+                    for k in range(8):
+                        out[lo + lane, ri[lane], k] = y[k * _L + lane]
+                    ri[lane] += 1
+                    if ri[lane] == nrec:
+                        done[lane] = 1
+                fac = 5.0 if en < 1e-12 else min(5.0, max(0.2, 0.9 * en ** (-1.0 / 3.0)))
+                if hl >= hnext[lane]:  # not a step shortened to land on a record time
+                    hnext[lane] = hl * fac
+            else:
+                fac = 0.2 if math.isnan(en) else max(0.2, min(0.9, 0.9 * en ** (-1.0 / 3.0)))
+                hnext[lane] = hl * fac
+            if done[lane] == 0 and (count[lane] >= max_steps or hnext[lane] < hmin):
+                bad[lane] = 1
+                done[lane] = 1
+                for j in range(ri[lane], nrec):
+                    for k in range(8):
+                        out[lo + lane, j, k] = math.nan
+            remaining += 1 - done[lane]
+    for lane in range(n):
+        ok[lo + lane] = bad[lane] == 0
+        nsteps[lo + lane] = count[lane]
+        for k in range(4):
+            err[lo + lane, k] = Eq[k * _L + lane] if bad[lane] == 0 else math.inf
+            err[lo + lane, 4 + k] = Ev[k * _L + lane] if bad[lane] == 0 else math.inf
 
 
 @compiled(parallel=True)
@@ -568,96 +682,24 @@ def adaptive_batch(
     evaluated at the start of every step. A sample that needs more than
     ``max_steps`` steps, or whose step falls below 1e-12 of the horizon, is
     marked not ok. nsteps[i] counts sample i's accepted steps; err (N, 8) gets
-    the accumulated estimate.
+    the accumulated estimate. The blocks run in parallel; :func:`adaptive_serial`
+    runs them in this thread (the same bits).
     """
-    N = y0.shape[0]
-    nblocks = (N + block - 1) // block
-    nrec = t_rec.shape[0]
-    T = t_rec[nrec - 1]
-    hmin = 1e-12 * T
+    nblocks = (y0.shape[0] + block - 1) // block
     for b in prange(nblocks):
-        lo = b * block
-        n = min(block, N - lo)
-        w = _work()
-        y = np.zeros(8 * _L)
-        ub = np.zeros(4 * _L)
-        Eq = np.zeros(4 * _L)
-        Ev = np.zeros(4 * _L)
-        t = np.zeros(_L)
-        hnext = np.full(_L, h0)
-        hstep = np.empty(_L)
-        hg = np.empty(_L)
-        ri = np.zeros(_L, dtype=np.int64)
-        done = np.zeros(_L, dtype=np.int64)
-        bad = np.zeros(_L, dtype=np.int64)
-        count = np.zeros(_L, dtype=np.int64)
-        _load(y0, ub_in, lo, n, y, ub)
-        for lane in range(n):
-            while ri[lane] < nrec and t_rec[ri[lane]] <= 0.0:
-                for k in range(8):
-                    out[lo + lane, ri[lane], k] = y[k * _L + lane]
-                ri[lane] += 1
-            if ri[lane] == nrec:
-                done[lane] = 1
-        remaining = 0
-        for lane in range(n):
-            remaining += 1 - done[lane]
-        while remaining > 0:
-            # Lanes past the last unfinished one are not computed (put the costliest
-            # samples first and the block shrinks as they finish; results are unchanged).
-            active = n
-            while active > 0 and done[active - 1] == 1:
-                active -= 1
-            for lane in range(active):
-                target = t_rec[min(ri[lane], nrec - 1)]
-                hl = min(hnext[lane], target - t[lane])
-                hstep[lane] = hl if done[lane] == 0 else hnext[lane]
-                hg[lane] = hstep[lane] * gam
-            _ros_step(y, ub, c, hg, gam, a, C, m, e, True, w, active)
-            y1, d = w[12], w[13]
-            remaining = 0
-            for lane in range(active):
-                if done[lane] == 1:
-                    continue
-                en = 0.0
-                for k in range(8):
-                    en = max(en, abs(d[k * _L + lane]) / (tol * _SCALE[k]))
-                hl = hstep[lane]
-                if en <= 1.0:  # accept (NaN is never accepted)
-                    for k in range(8):
-                        y[k * _L + lane] = y1[k * _L + lane]
-                    for i in range(4):
-                        Ev[i * _L + lane] += abs(d[(4 + i) * _L + lane])
-                        Eq[i * _L + lane] += abs(d[i * _L + lane]) + hl * Ev[i * _L + lane]
-                    t[lane] += hl
-                    count[lane] += 1
-                    target = t_rec[ri[lane]]
-                    if t[lane] >= target * (1.0 - 1e-13):
-                        t[lane] = target
-                        for k in range(8):
-                            out[lo + lane, ri[lane], k] = y[k * _L + lane]
-                        ri[lane] += 1
-                        if ri[lane] == nrec:
-                            done[lane] = 1
-                    fac = 5.0 if en < 1e-12 else min(5.0, max(0.2, 0.9 * en ** (-1.0 / 3.0)))
-                    if hl >= hnext[lane]:  # not a step shortened to land on a record time
-                        hnext[lane] = hl * fac
-                else:
-                    fac = 0.2 if math.isnan(en) else max(0.2, min(0.9, 0.9 * en ** (-1.0 / 3.0)))
-                    hnext[lane] = hl * fac
-                if done[lane] == 0 and (count[lane] >= max_steps or hnext[lane] < hmin):
-                    bad[lane] = 1
-                    done[lane] = 1
-                    for j in range(ri[lane], nrec):
-                        for k in range(8):
-                            out[lo + lane, j, k] = math.nan
-                remaining += 1 - done[lane]
-        for lane in range(n):
-            ok[lo + lane] = bad[lane] == 0
-            nsteps[lo + lane] = count[lane]
-            for k in range(4):
-                err[lo + lane, k] = Eq[k * _L + lane] if bad[lane] == 0 else math.inf
-                err[lo + lane, 4 + k] = Ev[k * _L + lane] if bad[lane] == 0 else math.inf
+        _adaptive_block(b, y0, ub_in, c, t_rec, tol, h0, max_steps, out, ok, err, nsteps, gam, a,
+                        C, m, e, block)
+
+
+@compiled
+def adaptive_serial(
+    y0, ub_in, c, t_rec, tol, h0, max_steps, out, ok, err, nsteps, gam, a, C, m, e, block
+):
+    """:func:`adaptive_batch` in the calling thread (no thread start-up: for one-block batches)."""
+    nblocks = (y0.shape[0] + block - 1) // block
+    for b in range(nblocks):
+        _adaptive_block(b, y0, ub_in, c, t_rec, tol, h0, max_steps, out, ok, err, nsteps, gam, a,
+                        C, m, e, block)
 
 
 @compiled
