@@ -60,7 +60,7 @@ def main(argv=None) -> int:
                     per_comp[s] = np.maximum(per_comp[s], ratio.max(axis=0, initial=0.0))
                     sub = ratio[:, comp]
                     if sub.size and sub.max() > worst[s][0]:
-                        i, c = np.unravel_index(np.argmax(sub), sub.shape)
+                        _, c = np.unravel_index(np.argmax(sub), sub.shape)
                         worst[s] = (float(sub.max()), f"{g} {box} state {k} {NAMES[comp[c]]}")
     print(f"{'steps':>5}  {'worst':>7}  {'finite':>13}  per component (x y θ ẋ ẏ θ̇)   where")
     for s in steps:

@@ -77,17 +77,17 @@ def test_screening_divergence_is_recorded_per_replan(monkeypatch):
     """Samples non-finite at the screening tier are counted in Flight.diverged."""
     import moth.controller.selection as S
 
-    real = S.rollout
+    real = S.fixed_tier
 
-    def fake(y0, u, duration, params, **kw):
-        r = real(y0, u, duration, params, **kw)
-        if kw.get("steps") == S.SCREEN_STEPS and len(u) == 50:
-            r.end[:5] = np.nan
-            r.err[:5] = np.inf
-            r.ok[:5] = False
-        return r
+    def fake(y0, ub, c, duration, steps, jac_every):
+        end, err, ok = real(y0, ub, c, duration, steps, jac_every)
+        if steps == S.SCREEN_STEPS and len(ub) == 50:
+            end[:5] = np.nan
+            err[:5] = np.inf
+            ok[:5] = False
+        return end, err, ok
 
-    monkeypatch.setattr(S, "rollout", fake)
+    monkeypatch.setattr(S, "fixed_tier", fake)
     f = flown(params("fa"), duration=0.005, samples=50, seed=0)
     assert f.diverged[0] == 5
 

@@ -49,15 +49,15 @@ def test_accuracy_against_radau(abdomen, box):
 @pytest.mark.parametrize("box", [PAPER_TEXT, AUTHORS_CODE], ids=["paper-text", "authors-code"])
 def test_error_estimate_with_safety_bounds_the_cheap_tiers(abdomen, box):
     """The safety factor × the accumulated error estimate bounds the true error at every cheap tier
-    of the selection (10, 20, 40, 80 steps per 20 ms), its premise (moth.controller.selection)."""
+    of the selection (5, 10, 20, 40, 80 steps per 20 ms), its premise (moth.controller.selection)."""
     p = params("fa", abdomen)
     u = _hard_controls(box, 300, 7)
     exact = rollout(Y0, u, 0.02, p)
     loss_parts = [0, 1, 2, 4, 5, 6]  # the components the loss weighs
     for steps, safety in ladder():
-        r = rollout(Y0, u, 0.02, p, steps=steps, jac_every=10, full=True)
+        r = rollout(Y0, u, 0.02, p, steps=steps, jac_every=min(10, steps), full=True)
         err = np.abs(r.end - exact)[:, loss_parts]
-        bound = safety * r.err[:, loss_parts]
+        bound = safety[loss_parts] * r.err[:, loss_parts]
         assert r.ok.all()
         assert np.all(err <= bound + 1e-9), (steps, np.max(err / bound))
 

@@ -13,7 +13,7 @@ from moth.controller.boxes import ControlBox
 from moth.controller.goal import goal_state
 from moth.controller.planner import draw_controls, loss, weight_vector
 from moth.controller.selection import ladder, loss_bounds, select
-from moth.engine.integrate import rollout
+from moth.engine.integrate import body_controls, rollout
 from moth.model import params
 
 BOXES = {"paper-text": ControlBox(), "authors-code": ControlBox(tau_abdo=(-1e6, 1e6))}
@@ -45,7 +45,7 @@ def test_same_winner_as_integrating_every_sample_accurately(group, abdomen, box)
         assert sel.tiers[0] == 2500 and sel.refined < 2500
         # The bounds of the cheap tiers contain the accurate loss of every sample.
         for steps, safety in ladder():
-            r = rollout(y, u, 0.02, p, steps=steps, jac_every=10, full=True)
+            r = rollout(y, u, 0.02, p, steps=steps, jac_every=min(10, steps), full=True)
             lo, hi = loss_bounds(r.end, r.err, g, W, safety)
             fin = np.isfinite(la)
             assert np.all(lo[fin] <= la[fin] * (1 + 1e-12)) and np.all(la[fin] <= hi[fin] * (1 + 1e-12))
@@ -70,18 +70,18 @@ def test_samples_that_diverge_cheaply_are_still_considered(monkeypatch):
     u = draw_controls(np.random.default_rng(2), 200, ControlBox(), True)
     g = goal_state(np.array([0.02]))[0]
     truth = int(np.argmin(loss(rollout(y, u, 0.02, p), g)))
-    real = S.rollout
+    real = S.fixed_tier
+    winner = body_controls(u)[truth]
 
-    def cheap_poisoned(y0, uu, *a, **kw):
-        r = real(y0, uu, *a, **kw)
-        if kw.get("steps") is not None:  # cheap tiers only: the true winner "diverges"
-            hit = np.flatnonzero((uu == u[truth]).all(axis=1))
-            r.end[hit] = np.nan
-            r.err[hit] = np.inf
-            r.ok[hit] = False
-        return r
+    def cheap_poisoned(y0, ub, *a):
+        end, err, ok = real(y0, ub, *a)
+        hit = np.flatnonzero((ub == winner).all(axis=1))  # cheap tiers: the true winner "diverges"
+        end[hit] = np.nan
+        err[hit] = np.inf
+        ok[hit] = False
+        return end, err, ok
 
-    monkeypatch.setattr(S, "rollout", cheap_poisoned)
+    monkeypatch.setattr(S, "fixed_tier", cheap_poisoned)
     sel = S.select(y, u, g, p, 0.02, 0.25, W)
     assert sel.index == truth and sel.diverged == 1
 
@@ -94,17 +94,18 @@ def test_samples_that_diverge_accurately_are_never_chosen(monkeypatch):
     u = draw_controls(np.random.default_rng(3), 200, ControlBox(), True)
     g = goal_state(np.array([0.02]))[0]
     order = np.argsort(loss(rollout(y, u, 0.02, p), g))
-    real = S.rollout
+    real = S.accurate_tier
+    ub_all = body_controls(u)
 
-    def accurate_poisoned(y0, uu, *a, **kw):
-        r = real(y0, uu, *a, **kw)
-        if kw.get("tol") is not None:  # the three best diverge at the accurate setting
-            for i in order[:3]:
-                hit = np.flatnonzero((uu == u[i]).all(axis=1))
-                r.end[hit] = np.nan
-                r.ok[hit] = False
-        return r
+    def accurate_poisoned(y0, ub, *a):
+        end, at, ok = real(y0, ub, *a)
+        for i in order[:3]:  # the three best diverge at the accurate setting
+            hit = np.flatnonzero((ub == ub_all[i]).all(axis=1))
+            end[hit] = np.nan
+            at[hit] = np.nan
+            ok[hit] = False
+        return end, at, ok
 
-    monkeypatch.setattr(S, "rollout", accurate_poisoned)
+    monkeypatch.setattr(S, "accurate_tier", accurate_poisoned)
     sel = S.select(y, u, g, p, 0.02, 0.25, W)
     assert sel.index == order[3]

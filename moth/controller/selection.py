@@ -46,10 +46,20 @@ integrating all 2500 samples accurately picks the same winner
 from __future__ import annotations
 
 import dataclasses
+import functools
+import math
 
 import numpy as np
 
-from moth.engine.integrate import ACCURATE_TOL, block_size, body_controls, rollout
+from moth.engine.integrate import (
+    ACCURATE_TOL,
+    accurate_tier,
+    block_size,
+    body_controls,
+    constants,
+    fixed_tier,
+)
+from moth.engine.jit import compiled
 from moth.model import Params
 
 __all__ = ["MARGIN", "MID_STEPS", "SCREEN_STEPS", "UNDERESTIMATE", "Selection", "ladder",
@@ -65,17 +75,20 @@ _INF = float("inf")
 #: The worst underestimate of the accumulated error estimate E, by fixed steps per 20 ms:
 #: max |cheap − accurate|_k / E_k per state component k (x, y, θ, φ, ẋ, ẏ, θ̇, φ̇) over
 #: 2500 samples at each of 64 states of real flights of all eight groups under both control
-#: boxes (``scripts/safety_factors.py --states 4``). φ and φ̇ are not weighed by the loss and
-#: not measured (inf).
+#: boxes (``scripts/safety_factors.py --states 4``; at 5, 6, 160 and 320 steps the larger
+#: of that and ``--steps 5,6,160,320 --states 6``, 96 states). φ and φ̇ are not weighed by
+#: the loss and not measured (inf). ẋ and ẏ (weight 1e-5) have heavy tails at few steps.
 UNDERESTIMATE = {
     4: (13.0, 13.3, 13.4, _INF, 1017.9, 313.5, 645.5, _INF),
-    5: (18.0, 16.4, 11.3, _INF, 274.0, 135.0, 180.5, _INF),
-    6: (19.1, 18.4, 14.9, _INF, 261.6, 113.6, 193.2, _INF),
+    5: (18.6, 16.9, 13.7, _INF, 4467.4, 431.9, 198.4, _INF),
+    6: (19.1, 19.7, 14.9, _INF, 261.6, 337.5, 193.2, _INF),
     8: (21.4, 24.2, 16.1, _INF, 259.4, 95.5, 51.7, _INF),
     10: (24.9, 30.4, 17.4, _INF, 84.2, 125.2, 40.6, _INF),
     20: (32.6, 39.4, 4.4, _INF, 94.5, 75.5, 4.4, _INF),
     40: (9.1, 63.7, 1.6, _INF, 12.4, 104.0, 2.0, _INF),
     80: (1.2, 55.3, 0.3, _INF, 2.4, 66.0, 0.4, _INF),
+    160: (0.2, 116.3, 0.1, _INF, 0.4, 118.3, 0.2, _INF),
+    320: (0.1, 34.9, 0.1, _INF, 0.1, 35.8, 0.1, _INF),
 }
 #: Safety factor = MARGIN × the worst underestimate measured.
 MARGIN = 2.0
@@ -113,6 +126,15 @@ def ladder(screen_steps: int | None = SCREEN_STEPS, mid_steps: int | None = MID_
     while mid_steps is not None and steps[-1] < mid_steps:
         steps.append(min(2 * steps[-1], int(mid_steps)))
     return [(s, safety_for(s, horizon)) for s in steps]
+
+
+@functools.lru_cache(maxsize=32)
+def _ladder(screen_steps, mid_steps, horizon):
+    """:func:`ladder`, cached (the factors are read-only arrays)."""
+    tiers = ladder(screen_steps, mid_steps, horizon)
+    for _, f in tiers:
+        f.setflags(write=False)
+    return tuple(tiers)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -176,6 +198,31 @@ def loss_bounds(end, err, goal, w, safety):
     return lo, hi
 
 
+@compiled
+def _scatter_bounds(end, err, goal, w, safety, batch, lo, hi, spin):
+    """:func:`loss_bounds` of rows i of (end, err) into lo, hi at batch[i], and the fastest
+    turn rate max(|θ̇|, |φ̇|) into spin (inf where not finite): one compiled pass."""
+    for i in range(batch.shape[0]):
+        low = 0.0
+        high = 0.0
+        for k in range(8):
+            if w[k] > 0.0:
+                dev = abs(end[i, k] - goal[k])
+                delta = safety[k] * err[i, k]
+                below = max(dev - delta, 0.0)  # NaN stays NaN: the row gets [0, inf)
+                low += w[k] * (below * below)
+                high += w[k] * ((dev + delta) * (dev + delta))
+        j = batch[i]
+        if math.isfinite(low) and math.isfinite(high):
+            lo[j] = low
+            hi[j] = high
+        else:
+            lo[j] = 0.0
+            hi[j] = math.inf
+        turn = max(abs(end[i, 6]), abs(end[i, 7]))
+        spin[j] = turn if math.isfinite(turn) else math.inf
+
+
 def _cost_order(batch, cost):
     """Order a batch for the error-controlled tier: each block gets a share of the costly
     samples (blocks balanced over the threads), costliest first within the block (the
@@ -220,17 +267,22 @@ def select(y, u, goal, params: Params, horizon: float, execute: float, w, *,
     ``Selection.tiers`` counts the samples of each cheap tier, then the accurate one.
     """
     if tiers is None:
-        tiers = ladder(screen_steps, mid_steps, horizon)
-    tiers = [(int(s), np.broadcast_to(np.asarray(f, dtype=np.float64), (8,))) for s, f in tiers]
+        tiers = _ladder(screen_steps, mid_steps, horizon)
+    tiers = [(int(s), np.ascontiguousarray(np.broadcast_to(np.asarray(f, dtype=np.float64), (8,))))
+             for s, f in tiers]
+    goal = np.ascontiguousarray(goal, dtype=np.float64)
+    w = np.ascontiguousarray(w, dtype=np.float64)
     last = len(tiers)  # the accurate tier
     n = u.shape[0]
     ub = body_controls(u)  # once for all tiers (row for row the same numbers)
+    y0 = np.ascontiguousarray(np.broadcast_to(np.asarray(y, dtype=np.float64), (n, 8)))
+    c = constants(params)
     lo = np.zeros(n)
     hi = np.full(n, np.inf)
     tier = np.zeros(n, dtype=np.int64)  # the next tier each sample goes to; last + 1: done
     counts = [0] * (last + 1)
-    acc_end = np.full((n, 8), np.nan)
-    acc_at = np.full((n, 8), np.nan)
+    acc_end = np.empty((n, 8))  # rows are set when a sample is integrated accurately
+    acc_at = np.empty((n, 8))
     spin = np.zeros(n)  # the fastest turn rate seen at a cheap tier: a proxy for the cost
     diverged = 0
     best = np.inf
@@ -243,22 +295,21 @@ def select(y, u, goal, params: Params, horizon: float, execute: float, w, *,
         batch = cand[tier[cand] == k]
         if k < last:
             steps, factor = tiers[k]
-            r = rollout(y, u[batch], horizon, params, steps=steps,
-                        jac_every=min(_JAC_EVERY, steps), full=True, ub=ub[batch])
-            lo[batch], hi[batch] = loss_bounds(r.end, r.err, goal, w, factor)
-            spin[batch] = np.nan_to_num(np.max(np.abs(r.end[:, 6:]), axis=1), nan=np.inf)
+            ubk = ub if batch.size == n else ub[batch]
+            end, err, ok = fixed_tier(y0[:batch.size], ubk, c, horizon, steps,
+                                      min(_JAC_EVERY, steps))
+            _scatter_bounds(end, err, goal, w, factor, batch, lo, hi, spin)
             if k == 0:
-                diverged = int(np.sum(~r.ok))
+                diverged = int(batch.size - np.count_nonzero(ok))
         else:
             batch = _cost_order(batch, spin[batch])
-            r = rollout(y, u[batch], horizon, params, tol=tol, fractions=(execute,), full=True,
-                        ub=ub[batch])
-            la = weighted_loss(r.end, goal, w)
-            la[~r.ok] = np.inf
+            end, at, ok = accurate_tier(y0[:batch.size], ub[batch], c, horizon, tol, execute)
+            la = weighted_loss(end, goal, w)
+            la[~ok] = np.inf
             lo[batch] = la
             hi[batch] = la
-            acc_end[batch] = r.end
-            acc_at[batch] = r.at[execute]
+            acc_end[batch] = end
+            acc_at[batch] = at
             best = min(best, float(la.min()))
         tier[batch] = k + 1
         counts[k] += batch.size

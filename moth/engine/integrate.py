@@ -46,9 +46,11 @@ __all__ = [
     "ACCURATE_TOL",
     "MAX_STEPS",
     "Rollout",
+    "accurate_tier",
     "block_size",
     "body_controls",
     "constants",
+    "fixed_tier",
     "rollout",
     "set_threads",
 ]
@@ -123,7 +125,7 @@ def block_size(n: int) -> int:
 
 def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
             fractions=(), method: str = "ros34pw2", full: bool = False, jac_every: int = 1,
-            tol: float | None = None, ub=None):
+            tol: float | None = None):
     """Integrate N samples with constant controls over ``duration`` seconds.
 
     Parameters
@@ -157,9 +159,6 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
         Error-controlled steps instead: a step is accepted when its embedded
         error estimate is ≤ ``tol`` in every component scaled by 1 cm, 1 rad,
         100 cm/s, 100 rad/s. :data:`ACCURATE_TOL` is the accurate setting.
-    ub : array, shape (N, 4), optional
-        ``body_controls(u)``, when the caller has it already (the selection computes
-        it once per re-plan for all its tiers); not checked against ``u``.
 
     Returns
     -------
@@ -221,28 +220,19 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
     ok = np.empty(n, dtype=np.bool_)
     err = np.empty((n, 8))
     nst = np.empty(n, dtype=np.int64)
-    if ub is None:
-        ub = body_controls(u)
-    elif ub.shape != u.shape or ub.dtype != np.float64 or not ub.flags.c_contiguous:
-        raise ValueError(f"ub: expected a C-contiguous float64 array of shape {u.shape}")
+    ub = body_controls(u)
     c = constants(params)
-    gam, a, C, m, e = rosenbrock.ROS34PW2
-    block = block_size(n)
-    serial = -(-n // block) == 1  # one block: no thread start-up (the same bits)
     if tol is not None:
         t_rec = np.array([f * duration for f in marks])
-        run = rosenbrock.adaptive_serial if serial else rosenbrock.adaptive_batch
-        run(y0, ub, c, t_rec, float(tol), duration / 50.0, MAX_STEPS, out, ok, err, nst, gam, a,
-            C, m, e, block)
+        _run_adaptive(y0, ub, c, t_rec, float(tol), out, ok, err, nst)
     else:
         steps = int(steps)
         record = np.array([round(f * steps) for f in marks], dtype=np.int64)
         if method == "ros34pw2":
-            run = rosenbrock.fixed_serial if serial else rosenbrock.fixed_batch
-            run(y0, ub, c, duration / steps, steps, record, out, ok, err, int(jac_every), full,
-                gam, a, C, m, e, block)
+            _run_fixed(y0, ub, c, duration, steps, record, out, ok, err, int(jac_every), full)
         else:
-            rosenbrock.rk4_batch(y0, ub, c, duration / steps, steps, record, out, ok, block)
+            rosenbrock.rk4_batch(y0, ub, c, duration / steps, steps, record, out, ok,
+                                 block_size(n))
             err[:] = np.where(ok[:, None], np.nan, np.inf)
         nst[:] = steps
     bad = ~ok
@@ -253,6 +243,82 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
         return end
     at = {f: out[:, slot[float(f)], :] for f in fractions}
     return Rollout(end, at, ok, err, nst)
+
+
+def _run_fixed(y0, ub, c, duration, steps, record, out, ok, err, jac_every, with_err):
+    """The fixed-step kernel on one thread for a one-block batch, else on all threads."""
+    gam, a, C, m, e = rosenbrock.ROS34PW2
+    n = ub.shape[0]
+    block = block_size(n)
+    run = rosenbrock.fixed_serial if -(-n // block) == 1 else rosenbrock.fixed_batch
+    run(y0, ub, c, duration / steps, steps, record, out, ok, err, jac_every, with_err, gam, a, C,
+        m, e, block)
+
+
+def _run_adaptive(y0, ub, c, t_rec, tol, out, ok, err, nst):
+    """The error-controlled kernel on one thread for a one-block batch, else on all threads."""
+    gam, a, C, m, e = rosenbrock.ROS34PW2
+    n = ub.shape[0]
+    block = block_size(n)
+    run = rosenbrock.adaptive_serial if -(-n // block) == 1 else rosenbrock.adaptive_batch
+    run(y0, ub, c, t_rec, tol, t_rec[-1] / 50.0, MAX_STEPS, out, ok, err, nst, gam, a, C, m, e,
+        block)
+
+
+def fixed_tier(y0, ub, c, duration: float, steps: int, jac_every: int):
+    """:func:`rollout` at ``steps`` fixed steps with ``full=True``, for callers that checked
+    their inputs (no checks here; the same numbers as :func:`rollout`).
+
+    Parameters
+    ----------
+    y0 : ndarray (N, 8), C-contiguous float64
+    ub : ndarray (N, 4), C-contiguous float64
+        Body-frame controls, :func:`body_controls`.
+    c : ndarray
+        :func:`constants` of the parameters.
+    duration : float
+        Horizon [s].
+    steps, jac_every : int
+
+    Returns
+    -------
+    end : ndarray (N, 8)
+        NaN rows where not ok.
+    err : ndarray (N, 8)
+        Accumulated error estimate (inf where not ok).
+    ok : ndarray of bool (N,)
+    """
+    n = ub.shape[0]
+    out = np.empty((n, 1, 8))
+    ok = np.empty(n, dtype=np.bool_)
+    err = np.empty((n, 8))
+    _run_fixed(y0, ub, c, duration, steps, np.array([steps], dtype=np.int64), out, ok, err,
+               jac_every, True)
+    end = out[:, 0, :]
+    end[~ok] = np.nan
+    return end, err, ok
+
+
+def accurate_tier(y0, ub, c, duration: float, tol: float, fraction: float):
+    """:func:`rollout` with ``tol`` and ``fractions=(fraction,)``, for callers that checked
+    their inputs (see :func:`fixed_tier`; the same numbers as :func:`rollout`).
+
+    Returns
+    -------
+    end, at : ndarray (N, 8)
+        States at the end and at ``fraction`` of the horizon; NaN rows where not ok.
+    ok : ndarray of bool (N,)
+    """
+    n = ub.shape[0]
+    marks = sorted({float(fraction), 1.0})
+    out = np.empty((n, len(marks), 8))
+    ok = np.empty(n, dtype=np.bool_)
+    err = np.empty((n, 8))
+    nst = np.empty(n, dtype=np.int64)
+    _run_adaptive(y0, ub, c, np.array([f * duration for f in marks]), float(tol), out, ok, err,
+                  nst)
+    out[~ok] = np.nan
+    return out[:, -1, :], out[:, marks.index(float(fraction)), :], ok
 
 
 def _threads_from_environment() -> None:
