@@ -5,11 +5,18 @@ Rows:
   sample with a numba-compiled right-hand side, run in a process pool over all
   cores as their multiprocessing did (measured on a subset);
 - the engine's tiers: rollouts per second for 2500 samples at the selection's
-  cheap tiers (10, 20, 40, 80 fixed steps per 20 ms) and at the accurate setting;
+  cheap tiers (5, 10, 20, 40, 80 fixed steps per 20 ms) and at the accurate setting;
+- a peer: JAX + diffrax (Kvaerno5, an implicit 5th-order solver, vmap over the
+  2500 samples) on the same generated right-hand side, at the tolerance whose
+  error against Radau matches the accurate setting's, compiled before timing
+  (when jax and diffrax are installed: ``pip install -e '.[jax]'``);
 - one paper-scale flight (10 s, 2500 samples) of fa-regular under the
-  paper-text box (target ≤ 10 s and ≥ 120× the authors' method), and of the
-  costliest group under the authors-code box (target ≤ 20 s; the costliest is
+  paper-text box (target ≤ 2.5 s and ≥ 400× the authors' method), and of the
+  costliest group under the authors-code box (target ≤ 8 s; the costliest is
   found from short flights of all eight groups) — skip both with --quick;
+- a sweep row: flights per hour at paper scale with 1 and 2 workers and on a
+  Dask LocalCluster of 2 processes, extrapolated per re-plan from short flights
+  of all eight groups (worker start-up left out) — skip with --quick;
 - the accurate setting's worst scaled error against Radau (rtol 1e-11) for
   both abdomen sizes and both boxes, with the extreme torques included;
 - the certificate: at states of real flights, the same winner as integrating
@@ -17,6 +24,7 @@ Rows:
   interval.
 
 Usage: python scripts/bench.py [--quick] [--accuracy-samples 24] [--odeint-samples 60]
+                               [--sweep-duration 0.5]
 """
 
 from __future__ import annotations
@@ -66,6 +74,98 @@ def _hard(box, n, rng):
     return np.vstack([u, [[box.F[1], 0.3, hi, box.tau_wing[1]], [box.F[1], 4.0, lo, box.tau_wing[0]]]])
 
 
+def _jax_peer(p, ua, ref, acc_err, u, accurate_rate, odeint_rate):
+    """The JAX + diffrax row: Kvaerno5, vmap over the samples, tolerance matched to the
+    accurate setting's error against Radau (``ref`` at the end of 20 ms for controls ``ua``)."""
+    label = "peer: JAX + diffrax, Kvaerno5, vmap over 2500 samples"
+    try:
+        import diffrax
+        import jax
+    except ImportError:
+        return (label, "", "", "not installed (pip install -e '.[jax]')")
+    import types
+
+    jax.config.update("jax_enable_x64", True)
+    import jax.numpy as jnp
+    from moth.generated.kernels import rhs_kernel
+
+    from moth.engine import integrate
+    from moth.engine.reference import SCALE, scaled_error
+
+    # The generated single-sample kernel, traced by JAX: its math calls go to jax.numpy.
+    shim = types.SimpleNamespace(sin=jnp.sin, cos=jnp.cos, sqrt=jnp.sqrt, pi=math.pi)
+    kernel = types.FunctionType(rhs_kernel.__code__, {**rhs_kernel.__globals__, "math": shim})
+    c = jnp.asarray(integrate.constants(p))
+
+    def rhs(t, y, ub):
+        out = [None] * 8
+        kernel(y, ub, c, out)
+        return jnp.stack(out)
+
+    term, solver, scale = diffrax.ODETerm(rhs), diffrax.Kvaerno5(), jnp.asarray(SCALE)
+
+    @jax.jit
+    def solve(ub, tol):  # the accurate setting's test: max_k |error_k| / (tol · SCALE_k) ≤ 1
+        def one(ubi):
+            ctrl = diffrax.PIDController(rtol=0.0, atol=tol * scale,
+                                         norm=lambda x: jnp.max(jnp.abs(x)))
+            sol = diffrax.diffeqsolve(term, solver, 0.0, 0.02, None, jnp.asarray(Y0), args=ubi,
+                                      stepsize_controller=ctrl, saveat=diffrax.SaveAt(t1=True),
+                                      max_steps=200_000)
+            return sol.ys[-1]
+
+        return jax.vmap(one)(ub)
+
+    uba = jnp.asarray(integrate.body_controls(ua))
+    chosen, chosen_err = None, None
+    for tol in (1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 1e-6):  # loosest first
+        e = float(np.max(scaled_error(np.asarray(solve(uba, tol)), ref)))
+        if e <= acc_err:
+            chosen, chosen_err = tol, e
+            break
+    if chosen is None:
+        return (label, "", "", f"no tolerance down to 1e-6 reaches the accurate setting's {acc_err:.1e}")
+    ub = jnp.asarray(integrate.body_controls(u))
+    solve(ub, chosen).block_until_ready()  # compile for this shape
+    t = time.perf_counter()
+    solve(ub, chosen).block_until_ready()
+    rate = len(u) / (time.perf_counter() - t)
+    note = (f"tol {chosen:g} (max norm, scaled like ours): error vs Radau {chosen_err:.1e} ≤ the "
+            f"accurate setting's {acc_err:.1e}; the accurate setting is {accurate_rate / rate:.0f}× "
+            "faster")
+    return (label, f"{rate:,.0f}", f"{rate / odeint_rate:.1f}×", note)
+
+
+def _sweep_rows(duration, box):
+    """Flights per hour at paper scale (10 s, 2500 samples) for the sweep backends.
+
+    One run of each of the eight groups, ``duration`` seconds each, minus a sweep of
+    one re-plan per flight (worker start-up, compilation cache loads), extrapolated
+    per re-plan to 10 s flights.
+    """
+    import tempfile
+
+    from moth.study.sweep import run_sweep
+
+    rows = []
+    for label, kw in (("1 worker (in process, all threads)", {"workers": 1}),
+                      ("2 workers (processes, 1 thread each)", {"workers": 2}),
+                      ("Dask LocalCluster, 2 processes", {"workers": 2, "dask": "local"})):
+        walls = []
+        for d in (0.005, duration):
+            with tempfile.TemporaryDirectory() as out:
+                t = time.perf_counter()
+                run_sweep(out, runs=1, duration=d, samples=2500, box=box, progress=False,
+                          log=lambda msg: None, **kw)
+                walls.append(time.perf_counter() - t)
+        per_replan = (walls[1] - walls[0]) / (8 * (round(duration / 0.005) - 1))
+        per_hour = 3600 / (per_replan * 2000)
+        note = (f"{per_hour:.0f} flights/hour at paper scale ({box}; extrapolated per re-plan from "
+                f"{duration:g} s flights of all 8 groups, start-up {walls[0]:.1f} s left out)")
+        rows.append((f"sweep, {label}", "", "", note))
+    return rows
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="skip the paper-scale flights")
@@ -73,6 +173,8 @@ def main(argv=None) -> int:
     ap.add_argument("--odeint-samples", type=int, default=60)
     ap.add_argument("--probe-duration", type=float, default=0.5,
                     help="flight time [s] of the short flights that find the costliest group")
+    ap.add_argument("--sweep-duration", type=float, default=0.5,
+                    help="flight time [s] of the short flights of the sweep rows")
     args = ap.parse_args(argv)
 
     import numba as nb
@@ -118,13 +220,20 @@ def main(argv=None) -> int:
             best = min(best, time.perf_counter() - t)
         return 2500 / best
 
-    cheap = [(f"engine, cheap tier ({s} steps, Jacobian every 10, safety {f:g})",
-              {"steps": s, "jac_every": 10}) for s, f in ladder()]
+    cheap = [(f"engine, cheap tier ({s} steps, Jacobian every {min(10, s)})",
+              {"steps": s, "jac_every": min(10, s)}) for s, _ in ladder()]
+    rates = {}
     for label, kw in (*cheap,
                       ("engine, accurate setting (error-controlled, tol 1e-7)", {}),
                       ("engine, fixed 1000 steps (the former accurate setting)", {"steps": 1000})):
-        r = per_second(**kw)
+        r = rates[label] = per_second(**kw)
         rows.append((label, f"{r:,.0f}", f"{r / odeint_rate:.1f}×", f"{threads} numba threads"))
+    accurate_rate = rates["engine, accurate setting (error-controlled, tol 1e-7)"]
+    # The peer row's tolerance is matched on the accuracy rows' first case (fa-regular, paper-text).
+    ua0 = _hard(boxes["paper-text"], args.accuracy_samples, np.random.default_rng(7))
+    ref0 = reference_rollout(Y0, ua0, 0.02, p)
+    acc_err0 = float(np.max(scaled_error(integrate.rollout(Y0, ua0, 0.02, p), ref0)))
+    rows.append(_jax_peer(p, ua0, ref0, acc_err0, u, accurate_rate, odeint_rate))
     r = per_second(repeat=1, steps=500, method="rk4")
     rows.append(("explicit RK4 at its stability limit (40 µs)", f"{r:,.0f}", f"{r / odeint_rate:.1f}×",
                  "for comparison"))
@@ -144,7 +253,7 @@ def main(argv=None) -> int:
 
     if not args.quick:
         flight_row("paper-scale flight, fa-regular, paper-text (10 s, 2500)", "fa", "regular",
-                   boxes["paper-text"], 10)
+                   boxes["paper-text"], 2.5)
         cost = {}
         for g in GROUPS:
             t, a = g.split("-")
@@ -159,7 +268,8 @@ def main(argv=None) -> int:
                      + " per 10 s (est.)"))
         t, a = worst.split("-")
         flight_row(f"paper-scale flight, {worst} (costliest), authors-code", t, a,
-                   boxes["authors-code"], 20)
+                   boxes["authors-code"], 8)
+        rows.extend(_sweep_rows(args.sweep_duration, "paper-text"))
 
     # -- accuracy of the accurate setting against Radau ----------------------------------
     for ab in ("regular", "reduced"):
@@ -191,10 +301,10 @@ def main(argv=None) -> int:
                 same += sel.index == int(np.argmin(la))
                 total += 1
                 for steps, sf in ladder():
-                    rr = integrate.rollout(f.states[k], uk, 0.02, pg, steps=steps, jac_every=10,
-                                           full=True)
+                    rr = integrate.rollout(f.states[k], uk, 0.02, pg, steps=steps,
+                                           jac_every=min(10, steps), full=True)
                     lo, hi = loss_bounds(rr.end, rr.err, gk, w, sf)
-                    fin = np.isfinite(la)
+                    fin = np.isfinite(la) & rr.ok
                     inside += int(np.sum((lo[fin] <= la[fin] * (1 + 1e-12))
                                          & (la[fin] <= hi[fin] * (1 + 1e-12))))
                     checked += int(fin.sum())

@@ -164,3 +164,19 @@ def test_every_name_has_one_home():
                                                     for t in node.targets):
                 exported = {e.value for e in node.value.elts}
         assert not exported & imported, f"{name} re-exports {sorted(exported & imported)}"
+
+
+def test_runtime_never_imports_the_optional_extras():
+    """moth runs without the derive and jax extras: no module imports sympy, derive, jax or diffrax
+    (the benchmark's JAX peer lives in scripts/bench.py)."""
+    banned = {"sympy", "derive", "jax", "diffrax"}
+    for path in PKG.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and not node.level:
+                names = [node.module or ""]
+            else:
+                continue
+            for n in names:
+                assert n.split(".")[0] not in banned, f"{path.relative_to(ROOT)} imports {n}"
