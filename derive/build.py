@@ -11,7 +11,7 @@ import tempfile
 
 import sympy as sp
 
-from derive import emit
+from derive import emit, solvers
 from derive.kernelform import Hoister, expand_sum_angles
 from derive.lagrange import equations_of_motion, first_order, state_jacobian
 from derive.linear import linearize
@@ -170,6 +170,24 @@ def _lane_module(functions) -> str:
             + "\n\n".join(bodies))
 
 
+def _solver_module(J) -> str:
+    """The block solvers of a Rosenbrock step for the Jacobian's structure (derive.solvers)."""
+    n = solvers.block_structure(J)
+    srcs, ops = solvers.emit_solvers(n, LANES, solvers.STAGES - 1)
+    doc = ("Lane kernels of the linear algebra of a Rosenbrock step (the n × n factor of "
+           "I − hγ J by blocks and the stage and error solves), compiled by moth.engine.rosenbrock.")
+    names = ["factor_lanes", "stage_solve_lanes", "error_solve_lanes"]
+    return (_header(f"Block solvers of a {solvers.STAGES}-stage Rosenbrock step, n = {n} "
+                    "coordinates, lanes of LANES samples.", ops)
+            + f'"""{doc}"""\n\nimport math\n\n'
+            + "__all__ = [" + ", ".join(repr(x) for x in names + ["N_Q", "PIVOT_FLOOR"]) + "]\n\n"
+            + "#: Coordinates q of the state y = (q, v); the Jacobian is [[0, I], [J_q, J_v]].\n"
+            + f"N_Q = {n}\n"
+            + "#: A pivot smaller than this fraction of its row's largest entry marks the lane as failed.\n"
+            + f"PIVOT_FLOOR = {solvers.PIVOT_FLOOR!r}\n\n\n"
+            + "\n\n\n".join(srcs) + "\n")
+
+
 def build() -> dict[str, str]:
     """Derive everything and return {file name: source}."""
     M, f = equations_of_motion()
@@ -229,6 +247,7 @@ def build() -> dict[str, str]:
                               kernels, kernel=True,
                               extra=f"#: Length of the constant vector c of constants_kernel.\nN_CONSTANTS = {n_const}\n"),
         "lanes.py": _lane_module(_lanes(exprs)),
+        "solvers.py": _solver_module(exprs[1]),
     }
     return {name: _format(src) for name, src in files.items()}
 

@@ -6,8 +6,12 @@ compile-time constant), so every loop over a block's lanes is straight-line
 arithmetic that LLVM vectorises (AVX2/AVX-512): with a literal row stride it
 can prove that rows never overlap, and each loop writes arrays it does not
 read. The dynamics come only from
-the generated lane kernels (``moth.generated.lanes``); sin and cos come from
-:func:`moth.engine.sincos.trig_lanes`. Blocks run in parallel (numba ``prange``).
+the generated lane kernels (``moth.generated.lanes``), and so does the linear
+algebra of a step (``moth.generated.solvers``: the factor of S and the stage and
+error solves, unrolled by derive/ for the Jacobian's block structure, so a model
+change regenerates them); sin and cos come from
+:func:`moth.engine.sincos.trig_lanes`. Blocks run in parallel (numba ``prange``);
+a batch of one block runs in the calling thread (the ``*_serial`` drivers).
 
 Every lane is computed on its own, with the same instructions whatever its
 neighbours, so a sample's result does not depend on the batch it is in or on
@@ -24,7 +28,7 @@ Wanner (IV.7.25) stage s solves (I − hγ J) U_s = hγ (g(y + Σ a_sj U_j) +
 factorised, here by LU without pivoting, in registers (S = I + O(hγ) with a
 dominant diagonal from the joint damper; a lane whose pivot falls below
 :data:`PIVOT_FLOOR` of its row gets NaN and so counts as diverged, see
-``_factor``).
+``moth.generated.solvers.factor_lanes``).
 
 Error estimate
 --------------
@@ -47,6 +51,7 @@ from numba import prange
 from moth.engine.jit import compiled
 from moth.engine.sincos import trig_lanes
 from moth.generated.lanes import LANES, acc_jacobian_lanes, acc_lanes
+from moth.generated.solvers import PIVOT_FLOOR, error_solve_lanes, factor_lanes, stage_solve_lanes
 
 __all__ = [
     "PIVOT_FLOOR",
@@ -59,14 +64,16 @@ __all__ = [
     "rk4_batch",
 ]
 
-#: A pivot smaller than this fraction of its row's largest entry marks the lane as failed.
-PIVOT_FLOOR = 1e-10
 #: Per-component scale of states: 1 cm, 1 rad, 100 cm/s, 100 rad/s (error norms).
 SCALE = np.array([1.0, 1.0, 1.0, 1.0, 100.0, 100.0, 100.0, 100.0])
 _SCALE = (1.0, 1.0, 1.0, 1.0, 100.0, 100.0, 100.0, 100.0)
 
 _acc = compiled(acc_lanes)
 _acc_jac = compiled(acc_jacobian_lanes)
+# The block solvers, emitted by derive/ from the Jacobian's structure (derive/solvers.py).
+_factor = compiled(factor_lanes)
+_stage_solve = compiled(stage_solve_lanes)
+_error_solve = compiled(error_solve_lanes)
 
 
 def _ros34pw2():
@@ -118,234 +125,12 @@ _L = LANES
 
 
 @compiled
-def _pivot(piv, r0, r1, r2, r3):
-    """1 / piv, or NaN when |piv| ≤ PIVOT_FLOOR · max |row| (branch-free)."""
-    big = max(max(abs(r0), abs(r1)), max(abs(r2), abs(r3)))
-    return 1.0 / piv if abs(piv) > PIVOT_FLOOR * big else math.nan
-
-
-@compiled
-def _factor(jac, hg, LU, hJq, dinv, n):
-    """S = I − hγ J_v − (hγ)² J_q per lane, LU without pivoting; hJq = hγ J_q.
-
-    jac: ∂acc/∂y, flat (4 · 8); LU: unit-lower L below the diagonal and U on
-    and above it, flat (4 · 4); dinv: 1 / U_kk, NaN where the pivot test fails.
-    """
-    for lane in range(n):
-        h = hg[lane]
-        q00 = h * jac[0 * _L + lane]
-        q01 = h * jac[1 * _L + lane]
-        q02 = h * jac[2 * _L + lane]
-        q03 = h * jac[3 * _L + lane]
-        q10 = h * jac[8 * _L + lane]
-        q11 = h * jac[9 * _L + lane]
-        q12 = h * jac[10 * _L + lane]
-        q13 = h * jac[11 * _L + lane]
-        q20 = h * jac[16 * _L + lane]
-        q21 = h * jac[17 * _L + lane]
-        q22 = h * jac[18 * _L + lane]
-        q23 = h * jac[19 * _L + lane]
-        q30 = h * jac[24 * _L + lane]
-        q31 = h * jac[25 * _L + lane]
-        q32 = h * jac[26 * _L + lane]
-        q33 = h * jac[27 * _L + lane]
-        hJq[0 * _L + lane] = q00
-        hJq[1 * _L + lane] = q01
-        hJq[2 * _L + lane] = q02
-        hJq[3 * _L + lane] = q03
-        hJq[4 * _L + lane] = q10
-        hJq[5 * _L + lane] = q11
-        hJq[6 * _L + lane] = q12
-        hJq[7 * _L + lane] = q13
-        hJq[8 * _L + lane] = q20
-        hJq[9 * _L + lane] = q21
-        hJq[10 * _L + lane] = q22
-        hJq[11 * _L + lane] = q23
-        hJq[12 * _L + lane] = q30
-        hJq[13 * _L + lane] = q31
-        hJq[14 * _L + lane] = q32
-        hJq[15 * _L + lane] = q33
-        a00 = 1.0 - h * jac[4 * _L + lane] - h * q00
-        a01 = -h * jac[5 * _L + lane] - h * q01
-        a02 = -h * jac[6 * _L + lane] - h * q02
-        a03 = -h * jac[7 * _L + lane] - h * q03
-        a10 = -h * jac[12 * _L + lane] - h * q10
-        a11 = 1.0 - h * jac[13 * _L + lane] - h * q11
-        a12 = -h * jac[14 * _L + lane] - h * q12
-        a13 = -h * jac[15 * _L + lane] - h * q13
-        a20 = -h * jac[20 * _L + lane] - h * q20
-        a21 = -h * jac[21 * _L + lane] - h * q21
-        a22 = 1.0 - h * jac[22 * _L + lane] - h * q22
-        a23 = -h * jac[23 * _L + lane] - h * q23
-        a30 = -h * jac[28 * _L + lane] - h * q30
-        a31 = -h * jac[29 * _L + lane] - h * q31
-        a32 = -h * jac[30 * _L + lane] - h * q32
-        a33 = 1.0 - h * jac[31 * _L + lane] - h * q33
-        d0 = _pivot(a00, a00, a01, a02, a03)
-        l10 = a10 * d0
-        l20 = a20 * d0
-        l30 = a30 * d0
-        a11 -= l10 * a01
-        a12 -= l10 * a02
-        a13 -= l10 * a03
-        a21 -= l20 * a01
-        a22 -= l20 * a02
-        a23 -= l20 * a03
-        a31 -= l30 * a01
-        a32 -= l30 * a02
-        a33 -= l30 * a03
-        d1 = _pivot(a11, 0.0, a11, a12, a13)
-        l21 = a21 * d1
-        l31 = a31 * d1
-        a22 -= l21 * a12
-        a23 -= l21 * a13
-        a32 -= l31 * a12
-        a33 -= l31 * a13
-        d2 = _pivot(a22, 0.0, 0.0, a22, a23)
-        l32 = a32 * d2
-        a33 -= l32 * a23
-        d3 = _pivot(a33, 0.0, 0.0, 0.0, a33)
-        LU[1 * _L + lane] = a01
-        LU[2 * _L + lane] = a02
-        LU[3 * _L + lane] = a03
-        LU[4 * _L + lane] = l10
-        LU[6 * _L + lane] = a12
-        LU[7 * _L + lane] = a13
-        LU[8 * _L + lane] = l20
-        LU[9 * _L + lane] = l21
-        LU[11 * _L + lane] = a23
-        LU[12 * _L + lane] = l30
-        LU[13 * _L + lane] = l31
-        LU[14 * _L + lane] = l32
-        dinv[0 * _L + lane] = d0
-        dinv[1 * _L + lane] = d1
-        dinv[2 * _L + lane] = d2
-        dinv[3 * _L + lane] = d3
-
-
-@compiled(inline=True)
-def _block_solve(LU, hJq, dinv, lane, q0, q1, q2, q3, v0, v1, v2, v3):
-    """(I − hγ J) U = (q, v) by blocks for one lane: returns the velocity part x of U.
-
-    S x = v + hγ J_q q, solved with the LU of S; the position part is q + hγ x.
-    """
-    r0 = (
-        v0
-        + hJq[0 * _L + lane] * q0
-        + hJq[1 * _L + lane] * q1
-        + hJq[2 * _L + lane] * q2
-        + hJq[3 * _L + lane] * q3
-    )
-    r1 = (
-        v1
-        + hJq[4 * _L + lane] * q0
-        + hJq[5 * _L + lane] * q1
-        + hJq[6 * _L + lane] * q2
-        + hJq[7 * _L + lane] * q3
-    )
-    r2 = (
-        v2
-        + hJq[8 * _L + lane] * q0
-        + hJq[9 * _L + lane] * q1
-        + hJq[10 * _L + lane] * q2
-        + hJq[11 * _L + lane] * q3
-    )
-    r3 = (
-        v3
-        + hJq[12 * _L + lane] * q0
-        + hJq[13 * _L + lane] * q1
-        + hJq[14 * _L + lane] * q2
-        + hJq[15 * _L + lane] * q3
-    )
-    r1 -= LU[4 * _L + lane] * r0
-    r2 -= LU[8 * _L + lane] * r0 + LU[9 * _L + lane] * r1
-    r3 -= LU[12 * _L + lane] * r0 + LU[13 * _L + lane] * r1 + LU[14 * _L + lane] * r2
-    x3 = r3 * dinv[3 * _L + lane]
-    x2 = (r2 - LU[11 * _L + lane] * x3) * dinv[2 * _L + lane]
-    x1 = (r1 - LU[6 * _L + lane] * x2 - LU[7 * _L + lane] * x3) * dinv[1 * _L + lane]
-    x0 = (r0 - LU[1 * _L + lane] * x1 - LU[2 * _L + lane] * x2 - LU[3 * _L + lane] * x3) * dinv[
-        0 * _L + lane
-    ]
-    return x0, x1, x2, x3
-
-
-@compiled(inline=True)
-def _solve_into(out, LU, hJq, dinv, lane, h, q0, q1, q2, q3, v0, v1, v2, v3):
-    """out[:, lane] = U with (I − hγ J) U = (q, v): U = (q + hγ x, x) (_block_solve)."""
-    x0, x1, x2, x3 = _block_solve(LU, hJq, dinv, lane, q0, q1, q2, q3, v0, v1, v2, v3)
-    out[0 * _L + lane] = q0 + h * x0
-    out[1 * _L + lane] = q1 + h * x1
-    out[2 * _L + lane] = q2 + h * x2
-    out[3 * _L + lane] = q3 + h * x3
-    out[4 * _L + lane] = x0
-    out[5 * _L + lane] = x1
-    out[6 * _L + lane] = x2
-    out[7 * _L + lane] = x3
-
-
-@compiled
 def _stage_point(y, P1, P2, P3, a1, a2, a3, ytmp, n):
     """ytmp = y + a1 P1 + a2 P2 + a3 P3 (8 rows)."""
     for k in range(8):
         for lane in range(n):
             i = k * _L + lane
             ytmp[i] = y[i] + a1 * P1[i] + a2 * P2[i] + a3 * P3[i]
-
-
-@compiled
-def _stage_solve(ytmp, acc, P1, P2, P3, c1, c2, c3, hg, hJq, LU, dinv, Us, n):
-    """U_s from (I − hγ J) U_s = hγ g(ytmp) + c1 P1 + c2 P2 + c3 P3 (c_j = γ c_sj)."""
-    for lane in range(n):
-        h = hg[lane]
-        q0 = (
-            h * ytmp[4 * _L + lane]
-            + c1 * P1[0 * _L + lane]
-            + c2 * P2[0 * _L + lane]
-            + c3 * P3[0 * _L + lane]
-        )
-        v0 = (
-            h * acc[0 * _L + lane]
-            + c1 * P1[4 * _L + lane]
-            + c2 * P2[4 * _L + lane]
-            + c3 * P3[4 * _L + lane]
-        )
-        q1 = (
-            h * ytmp[5 * _L + lane]
-            + c1 * P1[1 * _L + lane]
-            + c2 * P2[1 * _L + lane]
-            + c3 * P3[1 * _L + lane]
-        )
-        v1 = (
-            h * acc[1 * _L + lane]
-            + c1 * P1[5 * _L + lane]
-            + c2 * P2[5 * _L + lane]
-            + c3 * P3[5 * _L + lane]
-        )
-        q2 = (
-            h * ytmp[6 * _L + lane]
-            + c1 * P1[2 * _L + lane]
-            + c2 * P2[2 * _L + lane]
-            + c3 * P3[2 * _L + lane]
-        )
-        v2 = (
-            h * acc[2 * _L + lane]
-            + c1 * P1[6 * _L + lane]
-            + c2 * P2[6 * _L + lane]
-            + c3 * P3[6 * _L + lane]
-        )
-        q3 = (
-            h * ytmp[7 * _L + lane]
-            + c1 * P1[3 * _L + lane]
-            + c2 * P2[3 * _L + lane]
-            + c3 * P3[3 * _L + lane]
-        )
-        v3 = (
-            h * acc[3 * _L + lane]
-            + c1 * P1[7 * _L + lane]
-            + c2 * P2[7 * _L + lane]
-            + c3 * P3[7 * _L + lane]
-        )
-        _solve_into(Us, LU, hJq, dinv, lane, h, q0, q1, q2, q3, v0, v1, v2, v3)
 
 
 @compiled
@@ -356,62 +141,11 @@ def _combine(y, U0, U1, U2, U3, m, e, hg, hJq, LU, dinv, y1, d, n):
     the L-stable y1 damps and the embedded ŷ1 does not, so it would not shrink with h.
     """
     m0, m1, m2, m3 = m[0], m[1], m[2], m[3]
-    e0, e1, e2, e3 = e[0], e[1], e[2], e[3]
     for k in range(8):
         for lane in range(n):
             i = k * _L + lane
             y1[i] = y[i] + m0 * U0[i] + m1 * U1[i] + m2 * U2[i] + m3 * U3[i]
-    for lane in range(n):
-        h = hg[lane]
-        q0 = (
-            e0 * U0[0 * _L + lane]
-            + e1 * U1[0 * _L + lane]
-            + e2 * U2[0 * _L + lane]
-            + e3 * U3[0 * _L + lane]
-        )
-        v0 = (
-            e0 * U0[4 * _L + lane]
-            + e1 * U1[4 * _L + lane]
-            + e2 * U2[4 * _L + lane]
-            + e3 * U3[4 * _L + lane]
-        )
-        q1 = (
-            e0 * U0[1 * _L + lane]
-            + e1 * U1[1 * _L + lane]
-            + e2 * U2[1 * _L + lane]
-            + e3 * U3[1 * _L + lane]
-        )
-        v1 = (
-            e0 * U0[5 * _L + lane]
-            + e1 * U1[5 * _L + lane]
-            + e2 * U2[5 * _L + lane]
-            + e3 * U3[5 * _L + lane]
-        )
-        q2 = (
-            e0 * U0[2 * _L + lane]
-            + e1 * U1[2 * _L + lane]
-            + e2 * U2[2 * _L + lane]
-            + e3 * U3[2 * _L + lane]
-        )
-        v2 = (
-            e0 * U0[6 * _L + lane]
-            + e1 * U1[6 * _L + lane]
-            + e2 * U2[6 * _L + lane]
-            + e3 * U3[6 * _L + lane]
-        )
-        q3 = (
-            e0 * U0[3 * _L + lane]
-            + e1 * U1[3 * _L + lane]
-            + e2 * U2[3 * _L + lane]
-            + e3 * U3[3 * _L + lane]
-        )
-        v3 = (
-            e0 * U0[7 * _L + lane]
-            + e1 * U1[7 * _L + lane]
-            + e2 * U2[7 * _L + lane]
-            + e3 * U3[7 * _L + lane]
-        )
-        _solve_into(d, LU, hJq, dinv, lane, h, q0, q1, q2, q3, v0, v1, v2, v3)
+    _error_solve(U0, U1, U2, U3, e[0], e[1], e[2], e[3], hg, hJq, LU, dinv, d, n)
 
 
 @compiled
