@@ -10,15 +10,15 @@ The argument
 ------------
 Each sample is integrated at increasing accuracy, by tiers:
 
-- all samples at the screening setting (``screen_steps`` = 10 fixed steps
-  per horizon, one Jacobian per 10 steps);
+- all samples at the screening setting (``screen_steps`` = 5 fixed steps
+  per horizon, one Jacobian per min(10, steps) steps);
 - the survivors at twice as many steps, and so on up to ``mid_steps`` = 80
-  (:func:`ladder`: 10, 20, 40, 80);
+  (:func:`ladder`: 5, 10, 20, 40, 80);
 - the last survivors at the accurate setting.
 
 The cheap tiers return the accumulated embedded error estimate E of every
-sample (:mod:`moth.engine.rosenbrock`). With δ = s · E taken as a bound on
-the end state's error (s the tier's safety factor, :func:`safety_for`), the
+sample (:mod:`moth.engine.rosenbrock`). With δ_k = s_k · E_k taken as a bound on
+the end state's error (s the tier's safety factors, :func:`safety_for`), the
 loss L = Σ w_k (s_k − g_k)² of the accurate end
 state lies in [Σ w_k max(0, |s_k − g_k| − δ_k)², Σ w_k (|s_k − g_k| + δ_k)²].
 A sample at the accurate tier has the interval [L, L]. A sample is promoted to
@@ -33,10 +33,14 @@ promoted, so a sample that only the accurate setting can integrate is never
 lost.
 
 The bounds hold when δ bounds the true error. The embedded estimate is an
-*estimate*: in single state components it falls below the true error by up
-to 65× at 10 steps per 20 ms, 249× at 20, 74× at 40 and 84× at 80 (worst of
-2500 samples in every regime the committed studies use; :func:`safety_for`),
-so the safety factors are 150, 500, 200 and 200, a margin of about 2×. ``tests/test_selection.py`` checks the bound
+*estimate*, and how far it falls below the error depends on the state component
+and the step count (:data:`UNDERESTIMATE`, measured by ``scripts/safety_factors.py``
+at 64 states of real flights of all eight groups under both boxes, 2500 samples
+each): at 40 and 80 steps θ and θ̇ are overestimated (worst 1.6× and 2× below the
+error at 40, none at 80) while y is underestimated up to 64× (the abdomen's fast
+turns feed the thorax's translation, and E adds up only the kinematic coupling).
+The factors are per component, 2× the worst measured (:data:`MARGIN`).
+``tests/test_selection.py`` checks the bound
 itself (every sample's accurate loss lies in its interval) and the outcome:
 at states from real flights of all eight groups under both control boxes,
 integrating all 2500 samples accurately picks the same winner
@@ -223,6 +227,22 @@ def _scatter_bounds(end, err, goal, w, safety, batch, lo, hi, spin):
         spin[j] = turn if math.isfinite(turn) else math.inf
 
 
+@compiled
+def _accurate_losses(end, ok, goal, w, batch, lo, hi):
+    """:func:`weighted_loss` of the rows of ``end`` (inf where not ok or not finite) into lo
+    and hi at ``batch``: the same arithmetic in the same order, so the same bits."""
+    for i in range(batch.shape[0]):
+        total = 0.0
+        for k in range(8):
+            if w[k] > 0.0:
+                dev = end[i, k] - goal[k]
+                total = total + w[k] * (dev * dev)
+        if not (ok[i] and math.isfinite(total)):
+            total = math.inf
+        lo[batch[i]] = total
+        hi[batch[i]] = total
+
+
 def _cost_order(batch, cost):
     """Order a batch for the error-controlled tier: each block gets a share of the costly
     samples (blocks balanced over the threads), costliest first within the block (the
@@ -304,13 +324,10 @@ def select(y, u, goal, params: Params, horizon: float, execute: float, w, *,
         else:
             batch = _cost_order(batch, spin[batch])
             end, at, ok = accurate_tier(y0[:batch.size], ub[batch], c, horizon, tol, execute)
-            la = weighted_loss(end, goal, w)
-            la[~ok] = np.inf
-            lo[batch] = la
-            hi[batch] = la
+            _accurate_losses(end, ok, goal, w, batch, lo, hi)
             acc_end[batch] = end
             acc_at[batch] = at
-            best = min(best, float(la.min()))
+            best = min(best, float(lo[batch].min()))
         tier[batch] = k + 1
         counts[k] += batch.size
     done = np.flatnonzero(tier == last + 1)

@@ -15,8 +15,8 @@ Examples
 --------
 >>> from moth.controller.settings import Settings
 >>> s = Settings()
->>> s.samples, s.horizon, s.execute, s.tiers
-(2500, 0.02, 0.25, [(10, 150.0), (20, 500.0), (40, 200.0), (80, 200.0)])
+>>> s.samples, s.horizon, s.execute, [steps for steps, _ in s.tiers]
+(2500, 0.02, 0.25, [5, 10, 20, 40, 80])
 >>> Settings(screen_steps=0).tiers  # every sample at the accurate setting
 []
 """
