@@ -145,6 +145,8 @@ def _sweep_rows(duration, box):
     """
     import tempfile
 
+    from moth.configuration import configuration
+    from moth.study.design import paper_design
     from moth.study.sweep import run_sweep
 
     rows = []
@@ -155,8 +157,8 @@ def _sweep_rows(duration, box):
         for d in (0.005, duration):
             with tempfile.TemporaryDirectory() as out:
                 t = time.perf_counter()
-                run_sweep(out, runs=1, duration=d, samples=2500, box=box, progress=False,
-                          log=lambda msg: None, **kw)
+                design = paper_design(configuration("paper-2022", box=box), runs=1, duration=d)
+                run_sweep(out, design, progress=False, log=lambda msg: None, **kw)
                 walls.append(time.perf_counter() - t)
         per_replan = (walls[1] - walls[0]) / (8 * (round(duration / 0.005) - 1))
         per_hour = 3600 / (per_replan * 2000)

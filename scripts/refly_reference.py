@@ -43,9 +43,9 @@ def main(argv=None) -> int:
     ap.add_argument("--replans", type=int, default=300)
     args = ap.parse_args(argv)
 
+    from moth.configuration import configuration
     from moth.controller.tracker import fly
     from moth.io import atomic_write
-    from moth.model import params
 
     commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True,
                             text=True, check=True).stdout.strip()
@@ -53,8 +53,9 @@ def main(argv=None) -> int:
     for study, group, run in FLIGHTS:
         row = study_row(study, group, run)
         treatment, abdomen = group.split("-")
-        f = fly(params(treatment, abdomen), duration=args.replans * 0.005, samples=2500,
-                seed=int(row["seed"]), box=row["box"])
+        config = configuration("paper-2022", box=row["box"], treatment=treatment,
+                               abdomen=abdomen)
+        f = fly(config, duration=args.replans * 0.005, seed=int(row["seed"]))
         key = f"{study}/{group}/{run}"
         data[f"{key}/seed"] = np.uint64(int(row["seed"]))
         for name in ("controls", "states", "predicted", "loss"):
