@@ -135,15 +135,12 @@ def _error_body(n: int, L: int, stages: int) -> list:
 def count_ops(body: list) -> int:
     """Arithmetic operations per lane of an emitted loop body (+, −, ×, ÷, unary −, max, abs)."""
     tree = ast.parse("\n".join(line[4:] for line in body))
-    ops = 0
-    for node in ast.walk(tree):
-        if isinstance(node, (ast.BinOp, ast.AugAssign)):
-            ops += 1
-        elif isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
-            ops += 1
-        elif isinstance(node, ast.Call) and getattr(node.func, "id", "") in ("max", "abs"):
-            ops += 1
-    return ops
+    def is_op(node):
+        return (isinstance(node, (ast.BinOp, ast.AugAssign))
+                or (isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub))
+                or (isinstance(node, ast.Call) and getattr(node.func, "id", "") in ("max", "abs")))
+
+    return sum(1 for node in ast.walk(tree) if is_op(node))
 
 
 def emit_solvers(n: int, lanes: int, prev: int) -> tuple[list[str], dict[str, int]]:
@@ -160,7 +157,7 @@ def emit_solvers(n: int, lanes: int, prev: int) -> tuple[list[str], dict[str, in
     ops["factor_lanes"] = count_ops(body)
     srcs.append("\n".join([
         "def factor_lanes(jac, hg, LU, hJq, dinv, n):",
-        f'    """hγ J_q, the LU (no pivoting) of S = I − hγ J_v − (hγ)² J_q and 1 / U_kk, per lane.',
+        '    """hγ J_q, the LU (no pivoting) of S = I − hγ J_v − (hγ)² J_q and 1 / U_kk, per lane.',
         "",
         "    Parameters",
         "    ----------",

@@ -27,7 +27,7 @@ Wanner (IV.7.25) stage s solves (I − hγ J) U_s = hγ (g(y + Σ a_sj U_j) +
 ∂g/∂y = [[0, I], [J_q, J_v]] only S = I − hγ J_v − (hγ)² J_q (4 × 4) is
 factorised, here by LU without pivoting, in registers (S = I + O(hγ) with a
 dominant diagonal from the joint damper; a lane whose pivot falls below
-:data:`PIVOT_FLOOR` of its row gets NaN and so counts as diverged, see
+``moth.generated.solvers.PIVOT_FLOOR`` of its row gets NaN and so counts as diverged, see
 ``moth.generated.solvers.factor_lanes``).
 
 Error estimate
@@ -51,10 +51,9 @@ from numba import prange
 from moth.engine.jit import compiled
 from moth.engine.sincos import trig_lanes
 from moth.generated.lanes import LANES, acc_jacobian_lanes, acc_lanes
-from moth.generated.solvers import PIVOT_FLOOR, error_solve_lanes, factor_lanes, stage_solve_lanes
+from moth.generated.solvers import error_solve_lanes, factor_lanes, stage_solve_lanes
 
 __all__ = [
-    "PIVOT_FLOOR",
     "ROS34PW2",
     "SCALE",
     "adaptive_batch",
