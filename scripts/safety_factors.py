@@ -65,6 +65,9 @@ def main(argv=None) -> int:
     ap.add_argument("--steps", default="4,5,6,8,10,20,40,80,160,320")
     ap.add_argument("--states", type=int, default=4, help="states per regime")
     ap.add_argument("--samples", type=int, default=2500)
+    ap.add_argument("--test-states", action="store_true",
+                    help="the states and controls of tests/test_certification_regimes.py and "
+                         "tests/test_selection.py instead (2 per regime)")
     args = ap.parse_args(argv)
     steps = [int(s) for s in args.steps.split(",")]
 
@@ -78,9 +81,15 @@ def main(argv=None) -> int:
     finite = {s: [0, 0] for s in steps}
     for label, config in regimes():
         model, horizon = config.model, config.controller.horizon
-        f = fly(config.replace(samples=500), duration=0.05, seed=5)
-        for j, k in enumerate(np.linspace(2, len(f.loss), args.states).astype(int)):
-            u = RandomSampling(config.replace(samples=args.samples), seed=23 + j).propose(j, f.states[k])
+        if args.test_states:
+            f = fly(config.replace(samples=300), duration=0.03, seed=5)
+            idx, seed0 = np.linspace(2, len(f.loss), 2).astype(int), 17
+        else:
+            f = fly(config.replace(samples=500), duration=0.05, seed=5)
+            idx, seed0 = np.linspace(2, len(f.loss), args.states).astype(int), 23
+        for j, k in enumerate(idx):
+            u = RandomSampling(config.replace(samples=args.samples), seed=seed0 + j).propose(
+                j, f.states[k])
             acc = rollout(f.states[k], u, horizon, model, full=True)
             for s in steps:
                 r = rollout(f.states[k], u, horizon, model, steps=s, jac_every=min(10, s),

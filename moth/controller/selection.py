@@ -33,13 +33,14 @@ promoted, so a sample that only the accurate setting can integrate is never
 lost.
 
 The bounds hold when δ bounds the true error. The embedded estimate is an
-*estimate*, and how far it falls below the error depends on the state component
-and the step count (:data:`UNDERESTIMATE`, measured by ``scripts/safety_factors.py``
-at 64 states of real flights of all eight groups under both boxes, 2500 samples
-each): at 40 and 80 steps θ and θ̇ are overestimated (worst 1.6× and 2× below the
-error at 40, none at 80) while y is underestimated up to 64× (the abdomen's fast
-turns feed the thorax's translation, and E adds up only the kinematic coupling).
-The factors are per component, 2× the worst measured (:data:`MARGIN`).
+*estimate*, and how far it falls below the error depends on the state component,
+the step count and the regime (:data:`UNDERESTIMATE`, measured by
+``scripts/safety_factors.py`` in every regime a committed study uses): at 5 steps
+up to 19× in x, y, θ and 276× in θ̇; at 20 steps 249× in θ̇ for ``code-2019``'s
+reduced abdomen but 4× in the paper's regimes; y stays underestimated up to
+50–120× from 40 to 160 steps (the abdomen's fast turns feed the thorax's
+translation, and E adds up only the kinematic coupling). The factors are per
+component, 2× the worst measured (:data:`MARGIN`).
 ``tests/test_selection.py`` checks the bound
 itself (every sample's accurate loss lies in its interval) and the outcome:
 at states from real flights of all eight groups under both control boxes,
@@ -77,22 +78,24 @@ _JAC_EVERY = 10
 _INF = float("inf")
 
 #: The worst underestimate of the accumulated error estimate E, by fixed steps per 20 ms:
-#: max |cheap − accurate|_k / E_k per state component k (x, y, θ, φ, ẋ, ẏ, θ̇, φ̇) over
-#: 2500 samples at each of 64 states of real flights of all eight groups under both control
-#: boxes (``scripts/safety_factors.py --states 4``; at 5, 6, 160 and 320 steps the larger
-#: of that and ``--steps 5,6,160,320 --states 6``, 96 states). φ and φ̇ are not weighed by
-#: the loss and not measured (inf). ẋ and ẏ (weight 1e-5) have heavy tails at few steps.
+#: max |cheap − accurate|_k / E_k per state component k (x, y, θ, φ, ẋ, ẏ, θ̇, φ̇), 2500
+#: samples per state, over four runs of ``scripts/safety_factors.py``: 4 states of each
+#: regime a committed study uses (the paper's eight groups under both boxes, ``code-2019``,
+#: the Paper II grid's extremes; 280 000 samples), the paper's regimes at 4 and at 6 other
+#: states, and ``--test-states`` (the states of tests/test_certification_regimes.py). φ and
+#: φ̇ are not weighed by the loss and not measured (inf). The tails are heavy where the
+#: steps are few (ẋ at 5 steps: 4467, the next worst 2785).
 UNDERESTIMATE = {
-    4: (13.0, 13.3, 13.4, _INF, 1017.9, 313.5, 645.5, _INF),
-    5: (18.6, 16.9, 13.7, _INF, 4467.4, 431.9, 198.4, _INF),
-    6: (19.1, 19.7, 14.9, _INF, 261.6, 337.5, 193.2, _INF),
-    8: (21.4, 24.2, 16.1, _INF, 259.4, 95.5, 51.7, _INF),
-    10: (24.9, 30.4, 17.4, _INF, 84.2, 125.2, 40.6, _INF),
-    20: (32.6, 39.4, 4.4, _INF, 94.5, 75.5, 4.4, _INF),
-    40: (9.1, 63.7, 1.6, _INF, 12.4, 104.0, 2.0, _INF),
-    80: (1.2, 55.3, 0.3, _INF, 2.4, 66.0, 0.4, _INF),
-    160: (0.2, 116.3, 0.1, _INF, 0.4, 118.3, 0.2, _INF),
-    320: (0.1, 34.9, 0.1, _INF, 0.1, 35.8, 0.1, _INF),
+    4: (13.3, 13.3, 21.3, _INF, 1017.9, 1624.5, 720.9, _INF),
+    5: (18.6, 16.9, 18.3, _INF, 4467.4, 431.9, 275.7, _INF),
+    6: (19.1, 19.7, 21.7, _INF, 261.6, 337.5, 193.2, _INF),
+    8: (30.1, 24.2, 25.7, _INF, 259.4, 95.5, 70.7, _INF),
+    10: (35.1, 30.8, 29.2, _INF, 157.0, 163.6, 54.3, _INF),
+    20: (43.7, 39.4, 94.4, _INF, 101.9, 75.5, 249.0, _INF),
+    40: (57.8, 77.5, 48.5, _INF, 126.4, 104.0, 73.7, _INF),
+    80: (18.8, 55.6, 22.2, _INF, 49.5, 84.1, 23.4, _INF),
+    160: (9.1, 116.3, 2.5, _INF, 27.7, 118.3, 2.4, _INF),
+    320: (1.2, 34.9, 0.3, _INF, 3.8, 35.8, 0.3, _INF),
 }
 #: Safety factor = MARGIN × the worst underestimate measured.
 MARGIN = 2.0
