@@ -158,7 +158,7 @@ class Selection:
         Its accurate loss.
     tiers : tuple of int
         Samples integrated at each cheap tier, in order, then at the accurate setting
-        (five entries with the default ladder of 10, 20, 40 and 80 steps).
+        (six entries with the default ladder of 5, 10, 20, 40 and 80 steps).
     diverged : int
         Samples not finite at tier 0.
     """

@@ -18,7 +18,7 @@ integrating *every* sample at the accurate setting
 (:data:`moth.engine.integrate.ACCURATE_TOL`, scaled error ≤ 1e-5 against Radau) would
 choose, while integrating accurately only the few samples whose screened loss
 bounds could still beat the best one (a certified branch and bound over the
-cheap tiers of :attr:`moth.controller.settings.Settings.tiers` (10, 20, 40 and
+cheap tiers of :attr:`moth.controller.settings.Settings.tiers` (5, 10, 20, 40 and
 80 steps by default) and the accurate one; docs/decisions.md §D13). What the flight records (the next initial
 state, the predicted end state, the loss and the metrics) always comes from
 the accurate integration; ``Flight.refined`` counts the samples integrated
