@@ -228,9 +228,14 @@ class Configuration:
     def differences(self, other: Configuration, here: str = "here", there: str = "there") -> list:
         """``field: <value> <here>, <other's> <there>`` for every field of :meth:`identity` that
         differs (dotted names, sorted)."""
+        return [f"{k}: {_show(a)} {here}, {_show(b)} {there}"
+                for k, (a, b) in self.changes(other).items()]
+
+    def changes(self, other: Configuration) -> dict:
+        """``{dotted field: (value here, value in other)}`` for every field of :meth:`identity`
+        that differs, sorted by name (None: unset)."""
         a, b = _flatten(self.identity()), _flatten(other.identity())
-        return [f"{k}: {_show(a.get(k))} {here}, {_show(b.get(k))} {there}"
-                for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]
+        return {k: (a.get(k), b.get(k)) for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)}
 
     def replace(self, **fields) -> Configuration:
         """A copy with fields changed, by bare or dotted name (``section__field`` in Python

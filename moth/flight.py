@@ -35,7 +35,7 @@ import pathlib
 
 import numpy as np
 
-from moth import __version__, metrics
+from moth import __version__, metric_table, metrics
 from moth.dynamics import CONTROL_UNITS, STATE_UNITS
 from moth.generated import CONTROL_NAMES, SOURCE_HASH, STATE_NAMES
 from moth.io import ResultFileError, atomic_write
@@ -55,14 +55,13 @@ _STATE_LONG = {"x": "joint x position", "y": "joint y position",
                "thetad": "head-thorax angular velocity", "phid": "abdomen angular velocity"}
 _CONTROL_LONG = {"F": "wing force", "alpha": "wing force angle from the head-thorax axis",
                  "tau_abdo": "abdominal torque", "tau_wing": "wing torque"}
-#: Per-re-plan variables other than controls, predicted state and goal: (units, long name).
+#: Per-re-plan variables other than controls, predicted state and goal: (units, long name);
+#: the metrics' come from the metric table (:data:`moth.metric_table.REPLAN_METRICS`).
 _PER_REPLAN = {
     "loss": ("1", "loss of eq. 3 of the chosen control"),
     "diverged": ("1", "samples of the re-plan that diverged"),
     "refined": ("1", "samples integrated at the accurate setting in the re-plan"),
-    "tracking_error": ("1", "non-dimensional tracking error (eq. 4, docs/decisions.md §D9)"),
-    "work": ("erg", "work over the interval (eq. 5, docs/decisions.md §D9)"),
-    "cost_of_transport": ("1", "cost of transport over the interval (eq. 6, docs/decisions.md §D9)"),
+    **{m.name: (m.units, m.definition) for m in metric_table.REPLAN_METRICS},
 }
 _RECREATE = ("re-create it with `moth fly` (the same --treatment, --abdomen, --seed and options) "
              "or, for a study, run `moth sweep` again on its folder (it re-flies unreadable files)")
@@ -116,31 +115,25 @@ class Flight:
             self.config = recorded_configuration(self.params, self.settings, self.states)
 
     def summary(self) -> dict:
-        """Mean and median tracking error and cost of transport; refined samples; wall time.
+        """Every per-flight metric, the refined samples, the wall time.
 
         Returns
         -------
         dict
-            ``group``, ``seed``, ``replans``, ``tracking_error_mean``/``_median``,
-            ``cost_of_transport_mean``/``_median``/``_nonfinite``, ``refined_min``,
-            ``refined_median``, ``refined_max`` (samples per re-plan at the accurate
-            setting; NaN for a flight without re-plans), ``tracking_error_authors_mean``/
-            ``_median`` (definition ``authors-matlab``, docs/decisions.md §D14),
-            ``wall_time_s``, ``complete``.
+            ``group``, ``seed``, ``replans``, every metric of
+            :data:`moth.metric_table.FLIGHT_METRICS` by name (``tracking_error_mean``, …),
+            ``cost_of_transport_nonfinite``, ``refined_min``, ``refined_median``,
+            ``refined_max`` (samples per re-plan at the accurate setting; NaN for a flight
+            without re-plans), ``wall_time_s``, ``complete``.
         """
-        te = metrics.summary(self.tracking_error)
-        cot = metrics.summary(self.cost_of_transport)
         ref = np.asarray(self.refined)
         return {
             "group": self.params.group, "seed": self.seed, "replans": len(self.loss),
-            "tracking_error_mean": te["mean"], "tracking_error_median": te["median"],
-            "cost_of_transport_mean": cot["mean"], "cost_of_transport_median": cot["median"],
-            "cost_of_transport_nonfinite": cot["n_nonfinite"],
+            **metric_table.compute(self),
+            "cost_of_transport_nonfinite": metrics.summary(self.cost_of_transport)["n_nonfinite"],
             "refined_min": int(ref.min()) if ref.size else math.nan,
             "refined_median": float(np.median(ref)) if ref.size else math.nan,
             "refined_max": int(ref.max()) if ref.size else math.nan,
-            **{f"tracking_error_authors_{k}": v for k, v in metrics.summary(
-                self.tracking_error_of("authors-matlab")).items() if k in ("mean", "median")},
             "wall_time_s": self.wall_time, "complete": self.complete,
         }
 
@@ -148,13 +141,15 @@ class Flight:
         """Tracking error under a named definition (:data:`moth.metrics.TRACKING_ERROR_DEFINITIONS`).
 
         ``"horizon-end"`` is the recorded per-re-plan series (n,); ``"authors-matlab"`` is
-        evaluated on the executed states against the goal at the same instants (n + 1,).
+        evaluated on the executed states against the configuration's goal at the same
+        instants, on the goal's clock (n + 1,; :func:`moth.metric_table.goal_at_instants`).
         Dimensionless (body lengths; docs/decisions.md §D14).
         """
         if definition == "horizon-end":
             return np.asarray(self.tracking_error)
         return metrics.tracking_error_by(definition, self.times, self.states, self.predicted,
-                                         self.goal, self.params.body_length)
+                                         self.goal, self.params.body_length,
+                                         metric_table.goal_at_instants(self))
 
     @property
     def box(self):

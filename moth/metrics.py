@@ -62,7 +62,7 @@ def tracking_error(end, goal, body_length: float) -> np.ndarray:
     return np.hypot(end[..., 0] - goal[..., 0], end[..., 1] - goal[..., 1]) / body_length
 
 
-def tracking_error_executed(times, states, body_length: float) -> np.ndarray:
+def tracking_error_executed(times, states, body_length: float, goal=None) -> np.ndarray:
     """Tracking error of the executed trajectory (definition ``"authors-matlab"``).
 
     Parameters
@@ -73,6 +73,9 @@ def tracking_error_executed(times, states, body_length: float) -> np.ndarray:
         Executed states at those instants (x, y in cm).
     body_length : float
         2 (L1 + L2) [cm].
+    goal : array, shape (m, 8), optional
+        The goal at those instants; default the paper's flower at ``times``
+        (:func:`moth.controller.goal.goal_state`).
 
     Returns
     -------
@@ -81,10 +84,13 @@ def tracking_error_executed(times, states, body_length: float) -> np.ndarray:
     """
     from moth.controller.goal import goal_state
 
-    return tracking_error(np.asarray(states), goal_state(np.asarray(times, float)), body_length)
+    if goal is None:
+        goal = goal_state(np.asarray(times, float))
+    return tracking_error(np.asarray(states), goal, body_length)
 
 
-def tracking_error_by(definition: str, times, states, predicted, goal, body_length: float):
+def tracking_error_by(definition: str, times, states, predicted, goal, body_length: float,
+                      executed_goal=None):
     """Tracking-error series of a flight under a named definition (:data:`TRACKING_ERROR_DEFINITIONS`).
 
     Parameters
@@ -93,6 +99,9 @@ def tracking_error_by(definition: str, times, states, predicted, goal, body_leng
     times : (n + 1,) s; states : (n + 1, 8) — re-plan instants and executed states.
     predicted, goal : (n, 8) — predicted states at each horizon's end and the goal there.
     body_length : float [cm]
+    executed_goal : (n + 1, 8), optional
+        The goal at the re-plan instants for ``"authors-matlab"`` (default: the paper's
+        flower at ``times``; :func:`moth.metric_table.goal_at_instants` gives a flight's own).
 
     Returns
     -------
@@ -106,7 +115,7 @@ def tracking_error_by(definition: str, times, states, predicted, goal, body_leng
     if definition == "horizon-end":
         return tracking_error(predicted, goal, body_length)
     if definition == "authors-matlab":
-        return tracking_error_executed(times, states, body_length)
+        return tracking_error_executed(times, states, body_length, executed_goal)
     raise ValueError(f"tracking_error_definition: unknown {definition!r}; expected one of "
                      f"{', '.join(TRACKING_ERROR_DEFINITIONS)}")
 

@@ -112,24 +112,28 @@ def flights(out: pathlib.Path, duration: float, samples: int) -> list[str]:
 
 
 def committed_results():
-    """The committed studies in docs/results, superseded ones left out: a list of (folder
-    name, control box, group → median of the per-flight mean tracking error [body lengths],
-    flights per group, flight time [s])."""
+    """The committed studies in docs/results: a list of (folder name, what it flew (its
+    configuration or control box), cell → median of the per-flight mean tracking error
+    [body lengths], flights per cell, flight time [s])."""
     import pandas as pd
 
     found = []
     for d in sorted(RESULTS.glob("*/flights.csv")):
-        report = d.parent / "report.md"
-        if report.exists() and "**Superseded.**" in report.read_text():
-            continue
         df = pd.read_csv(d)
         if "tracking_error_mean" in df and len(df):
             ok = df[df["complete"]]
-            med = ok.groupby("group")["tracking_error_mean"].median()
-            runs = int(ok.groupby("group").size().min())
+            by = "cell" if "cell" in ok else "group"
+            med = ok.groupby(by)["tracking_error_mean"].median()
+            runs = int(ok.groupby(by).size().min())
             secs = float(ok["flight_time_s"].median())
             box = str(ok["box"].iloc[0]) if "box" in ok else "paper-text"
-            found.append((d.parent.name, box, {str(g): float(v) for g, v in med.items()}, runs,
+            what = f"control box `{box}`"
+            manifest = d.parent / "manifest.json"
+            if manifest.exists():
+                base = json.loads(manifest.read_text()).get("design", {}).get("base", {})
+                if base.get("name"):
+                    what = f"configuration `{base['name']}`, {what}"
+            found.append((d.parent.name, what, {str(g): float(v) for g, v in med.items()}, runs,
                           secs))
     return found
 
@@ -151,10 +155,10 @@ def caveat(duration: float) -> list[str]:
         "there are no statistics; and the abdomen-spin claim needs seconds of flight."),
     ]
     res = committed_results()
-    for name, box, med, runs, secs in res:
+    for name, what, med, runs, secs in res:
         best = sorted(med, key=med.get)
         lines += [
-            (f"- *A committed study* (control box `{box}`): `docs/results/{name}/report.md` "
+            (f"- *A committed study* ({what}): `docs/results/{name}/report.md` "
             f"({secs:g} s flights at the paper's settings, {runs} per group, with Fig. 3, the "
             f"statistics and the paper's claims). There the "
             f"median tracking error is lowest for {best[0]} ({med[best[0]]:.3g} body lengths) "

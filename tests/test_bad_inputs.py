@@ -258,6 +258,12 @@ CASES = {
         ("corrupt manifest", ["{corrupt_study}"], "{corrupt_study}/manifest.json: unreadable manifest"),
         ("manifest value of the wrong type", ["{typed_study}"],
          "{typed_study}/manifest.json: options.runs: expected an integer in (-inf, inf), got 'two'"),
+        ("no flights", ["{no_flights}"], ("{no_flights}/flights does not exist and there is no "
+                                         "{no_flights}/flights.csv")),
+        ("flights.csv of other seeds", ["{other_seed}"], ("{other_seed}/flights.csv row 2: seed 12, "
+                                                         "expected ")),
+        ("flights.csv of another cell", ["{other_cell}"], ("{other_cell}/flights.csv row 2: cell "
+                                                          "'fs-regular' is not a cell of the study")),
         ("alpha range", ["{dir}", "--alpha", "2"], "alpha: expected a number in (0, 1), got 2.0"),
         ("alpha nan", ["{dir}", "--alpha", "nan"], "alpha: expected a number in (0, 1), got nan"),
         ("alpha wrong type", ["{dir}", "--alpha", "small"], "--alpha: invalid float value"),
@@ -398,6 +404,18 @@ def files(tmp_path_factory):
     trial["angle"] = np.degrees(trial["angle"])
     trial.to_csv(root / "degree_lever" / "trial_00.csv", index=False)
     f["degree_lever"] = root / "degree_lever"
+    from moth.study.design import flight_seed, paper_design
+    from moth.study.records import FORMAT, write_manifest
+
+    design = paper_design(runs=2, duration=0.02, groups="fa-regular")
+    for name in ("no_flights", "other_seed", "other_cell"):
+        (root / name).mkdir()
+        write_manifest(root / name, {"format": FORMAT, "design": design.as_dict(), "history": []})
+        f[name] = root / name
+    head = "cell,treatment,abdomen,run,seed,complete\n"
+    (root / "other_seed" / "flights.csv").write_text(head + "fa-regular,fa,regular,0,12,True\n")
+    (root / "other_cell" / "flights.csv").write_text(
+        head + f"fs-regular,fs,regular,0,{flight_seed(0, 'fs-regular', 0)},True\n")
     return {k: str(v) for k, v in f.items()}
 
 

@@ -158,7 +158,7 @@ def test_fig3_log_axis_only_when_values_spread_over_a_decade(tmp_path, monkeypat
     real_savefig = Figure.savefig
     monkeypatch.setattr(Figure, "savefig", lambda self, *a, **k: made.append(self) or
                         real_savefig(self, *a, **k))
-    rows = [{"group": g, "tracking_error_mean": te, "cost_of_transport_mean": 20.0 + i}
+    rows = [{"cell": g, "tracking_error_mean": te, "cost_of_transport_mean": 20.0 + i}
             for i, (g, te) in enumerate([("fa-regular", 2.0), ("fa-regular", 3.0),
                                          ("ua-regular", 0.02), ("ua-regular", 0.03)])]
     figures.fig3(pd.DataFrame(rows), {}, {}, tmp_path / "fig3.png")

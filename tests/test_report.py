@@ -10,7 +10,7 @@ import pytest
 from flying import swept
 
 from moth.model import GROUPS
-from moth.study import records, report
+from moth.study import claims, records, report
 
 TINY = {"duration": 0.02, "samples": 20, "screen_steps": 4, "seed": 3, "progress": False}
 
@@ -30,13 +30,22 @@ def test_report_from_tiny_study(tiny_study, capsys):
     text = (tiny_study / "report.md").read_text()
     for needle in ("## Settings", "below the paper's scale", "## Kruskal–Wallis",
                    "## The paper's computational claims", "fig3.png", "figA2_regular.png",
-                   "figA3_reduced.png", "Mann–Whitney", "spin indefinitely", "Fig. 3 caption"):
+                   "figA3_reduced.png", "Mann–Whitney", "spin indefinitely", "Fig. 3 caption",
+                   "boxes.png", "## Design", "| `fa-regular` | 2/2 | 0 | — (the base) |"):
         assert needle in text, needle
-    for name in ("fig3.png", "figA2_regular.png", "figA3_reduced.png"):
+    for name in ("fig3.png", "figA2_regular.png", "figA3_reduced.png", "boxes.png"):
         assert (tiny_study / name).stat().st_size > 10_000
     csv = pd.read_csv(tiny_study / "flights.csv")
-    assert len(csv) == 16 and set(csv.group) == set(GROUPS)
-    assert {"tracking_error_mean", "cost_of_transport_median", "abdomen_turns"} <= set(csv.columns)
+    assert len(csv) == 16 and list(dict.fromkeys(csv.cell)) == list(GROUPS)
+    assert (csv.cell == csv.group).all()
+    from moth.metric_table import FLIGHT_METRICS
+    from moth.study.stats import columns
+
+    assert list(csv.columns) == columns()
+    assert {m.name for m in FLIGHT_METRICS} <= set(csv.columns)
+    assert {"tracking_error_paper2", "cost_of_transport_paper2", "work_paper2_mJ",
+            "abdomen_turns"} <= set(csv.columns)
+    assert np.isfinite(csv["tracking_error_paper2"]).all()
     js = json.loads((tiny_study / "report.json").read_text())
     assert js["settings"]["runs"] == 2
     verdicts = [c["verdict"] for c in js["claims"]]
@@ -91,12 +100,12 @@ def test_pairs_verdict_rule():
     def pv(x, y):
         return sig[frozenset((x, y))]
 
-    assert report.pairs_verdict(pv, med, higher=[("c", "a"), ("c", "b")])["verdict"] == "agree"
-    assert report.pairs_verdict(pv, med, higher=[("a", "c")])["verdict"] == "disagree"
-    assert report.pairs_verdict(pv, med, higher=[("b", "a")])["verdict"] == "inconclusive"
-    assert report.pairs_verdict(pv, med, same=[("a", "b")])["verdict"] == "agree"
-    assert report.pairs_verdict(pv, med, same=[("b", "c")])["verdict"] == "disagree"
-    assert report.pairs_verdict(pv, med, higher=[("z", "a")])["verdict"] == "inconclusive"
+    assert claims.pairs_verdict(pv, med, higher=[("c", "a"), ("c", "b")])["verdict"] == "agree"
+    assert claims.pairs_verdict(pv, med, higher=[("a", "c")])["verdict"] == "disagree"
+    assert claims.pairs_verdict(pv, med, higher=[("b", "a")])["verdict"] == "inconclusive"
+    assert claims.pairs_verdict(pv, med, same=[("a", "b")])["verdict"] == "agree"
+    assert claims.pairs_verdict(pv, med, same=[("b", "c")])["verdict"] == "disagree"
+    assert claims.pairs_verdict(pv, med, higher=[("z", "a")])["verdict"] == "inconclusive"
 
 
 def test_claims_on_made_up_data():
@@ -110,16 +119,30 @@ def test_claims_on_made_up_data():
             cot = rng.normal(1.0 if g in {"fa-regular", "fs-regular"} else 5.0, 0.1)
             if g in ("fa-reduced", "fs-reduced"):
                 cot += 1.0
-            rows.append({"group": g, "treatment": g.split("-")[0], "abdomen": g.split("-")[1],
+            rows.append({"cell": g, "treatment": g.split("-")[0], "abdomen": g.split("-")[1],
                          "run": r, "complete": True, "tracking_error_mean": te,
                          "tracking_error_median": te, "cost_of_transport_mean": cot,
                          "cost_of_transport_median": cot,
                          "abdomen_turns": 3.0 if g.startswith("u") else 0.1,
                          "abdomen_full_turn": g.startswith("u"), "abdomen_rate_rad_s": 1.0})
-    an = report.analyse(pd.DataFrame(rows))
-    cl = {c["claim"].split(")")[0] + ")": c["verdict"] for c in report.claims(an, duration=10.0)}
+    an = claims.paper_analysis(pd.DataFrame(rows))
+    cl = {c["claim"].split(")")[0] + ")": c["verdict"] for c in claims.claims(an, duration=10.0)}
     assert cl["(1a)"] == "agree" and cl["(1b)"] == "agree" and cl["(1c)"] == "agree"
     assert cl["(2)"] == "agree" and cl["(3a)"] == "agree" and cl["(3b)"] == "agree"
+    # the other tracking-error definition has no column here: its claims are inconclusive
+    rows_ = claims.claim_rows(an, duration=10.0)
+    assert [c["verdict"] for c in rows_[8:]] == ["inconclusive"] * 3
+
+
+def test_claims_are_a_table_evaluated_by_one_function():
+    kinds = [c.kind for c in claims.CLAIMS]
+    assert kinds == ["kruskal", "kruskal", "lowest-set", "not-higher", "lowest-set", "spin",
+                     "higher", "regular-vs-reduced"]
+    assert set(kinds) == set(claims.KINDS)
+    with pytest.raises(ValueError, match="unknown group"):
+        claims.Claim("higher", "cost_of_transport", "x", "s", "q", "r", pairs=(("fa-big", "x"),))
+    with pytest.raises(ValueError, match="kind 'lowest'"):
+        claims.Claim("lowest", None, "x", "s", "q", "r")
 
 
 def test_walkthrough_notebook_committed_without_outputs():
@@ -144,10 +167,12 @@ def two_studies(tmp_path_factory):
     return a, b
 
 
-def test_comparison_report(two_studies, tmp_path, capsys):
+def test_comparison_report(tiny_study, tmp_path_factory, tmp_path, capsys):
     from moth.cli import main
 
-    a, b = two_studies
+    a = tiny_study
+    b = tmp_path_factory.mktemp("authors-code")
+    swept(b, runs=2, workers=1, box="authors-code", **TINY)
     out = tmp_path / "cmp"
     assert main(["report", str(a), str(b), "--out", str(out)]) == 0
     assert "report.md" in capsys.readouterr().out
@@ -156,6 +181,8 @@ def test_comparison_report(two_studies, tmp_path, capsys):
     js = json.loads((out / "report.json").read_text())
     assert js["differ"] == ["control box", "control box bounds"]
     assert [s["settings"]["box"] for s in js["studies"]] == ["paper-text", "authors-code"]
+    assert [s["label"] for s in js["studies"]] == [a.name, b.name]   # folder names, no paths
+    assert str(a.parent) not in text and str(a.parent) not in json.dumps(js)
     claims_md = text.split("## The paper's computational claims")[1].split("## Fig. 3")[0]
     rows = [r for r in claims_md.splitlines() if r.startswith(("| (", "| Kruskal"))]
     assert len(rows) == 11
@@ -164,13 +191,20 @@ def test_comparison_report(two_studies, tmp_path, capsys):
         assert cells[-1] == "control box, control box bounds"
         assert {cells[-3], cells[-2]} <= {"**agree**", "**disagree**", "**inconclusive**"}
     assert f"verdict: {a.name}" in text and f"verdict: {b.name}" in text
-    med = text.split("## Per-group medians side by side")[1]
-    assert f"TE authors-matlab: {b.name}" in med and "| fa-regular | 2 | 2 |" in med
+    med = text.split("## Per-cell medians side by side")[1]
+    assert "**`tracking_error_authors_mean`** [1]" in med and "| `fa-regular` | 2 | 2 |" in med
     from moth.study.stats import flight_table
 
     m = js["medians"][b.name]["tracking_error_mean"]["fa-regular"]
     assert m == pytest.approx(float(np.median(
-        flight_table(b).query("group == 'fa-regular'")["tracking_error_mean"])))
+        flight_table(b).query("cell == 'fa-regular'")["tracking_error_mean"])))
+
+
+def test_comparison_of_designs_without_the_paper_groups(two_studies, tmp_path):
+    a, b = two_studies
+    text = report.write_comparison([a, b], tmp_path / "c").read_text()
+    assert "Not evaluated: no study holds the paper's eight groups." in text
+    assert "| `ua-reduced` | 2 | 2 |" in text
 
 
 def test_comparison_needs_out_and_two_studies(two_studies, capsys):
@@ -187,11 +221,14 @@ def test_single_small_study_with_out(two_studies, tmp_path):
     a, _ = two_studies
     path = report.write_report(a, out=tmp_path / "r", tracking_error_definition="authors-matlab")
     text = path.read_text()
-    assert path.parent == tmp_path / "r" and "Tracking error of the tables and Fig. 3: " \
+    assert path.parent == tmp_path / "r" and "Tracking error of Fig. 3 and of the first claims: " \
         "`authors-matlab`" in text
     js = json.loads((tmp_path / "r" / "report.json").read_text())
     assert js["settings"]["tracking_error_definition"] == "authors-matlab"
-    assert js["claims"][0]["definition"] == "authors-matlab"
+    # two of the eight groups: their Fig. 3 and time series, but the claims do not apply
+    assert js["claims"] == [] and "Not evaluated: the design does not hold the paper's eight " \
+        "groups (missing: fs-regular" in text
+    assert set(js["figures"]) == {"boxes", "fig3", "regular", "reduced"}
 
 
 def test_report_refuses_file_in_another_groups_folder(two_studies, tmp_path):
@@ -236,3 +273,56 @@ def test_walkthrough_covers_the_toolkit_and_can_run_with_nbconvert():
         assert needle in src, needle
     assert "plt.subplots" not in src and "mkdtemp" not in src
     assert shutil.which("jupyter-nbconvert", path=str(pathlib.Path(sys.executable).parent))
+
+
+@pytest.fixture(scope="module")
+def design_study(tmp_path_factory):
+    from moth.study.design import design
+    from moth.study.sweep import run_sweep
+
+    out = tmp_path_factory.mktemp("design")
+    d = design("paper-2022", runs=2, duration=0.02, samples=20, seed=5,
+               factors={"kappa": [2300.0, 23000.0]},
+               cells=[{"name": "heavy", "abdomen_scale": 10.0}])
+    run_sweep(out, d, workers=1, progress=False)
+    return out
+
+
+def test_report_of_any_design(design_study, tmp_path):
+    import shutil
+
+    work = tmp_path / "s"
+    shutil.copytree(design_study, work)
+    records.flight_path(work, "heavy", 1).unlink()             # one flight missing
+    shutil.copy(records.flight_path(work, "heavy", 0), work / "flights" / "heavy" / "run-0.nc")
+    (work / "flights" / "notes.txt").write_text("not a flight")
+    m = records.read_manifest(work)  # a manifest of an older moth: the command's absolute paths
+    m["command"] = f"moth sweep --out {design_study} --design /labs/x/d.toml --runs 2"
+    records.write_manifest(work, m)
+    text = report.write_report(work).read_text()
+    assert (f"The study's command: `moth sweep --out …/{design_study.name} --design …/d.toml "
+            "--runs 2`.") in text and str(design_study) not in text
+    design_md = text.split("## Design")[1].split("## Per cell")[0]
+    assert "| `kappa` | `2300.0`, `23000.0` |" in design_md
+    assert "| `fa-regular+kappa=2300` | 2/2 | 0 | `params.kappa` = `2300.0` |" in design_md
+    assert "| `fa-regular+kappa=23000` | 2/2 | 0 | — (the base) |" in design_md
+    assert "| `heavy` | 1/2 | 0 | `params.abdomen_scale` = `10.0` |" in design_md
+    assert "Flights present below the planned runs: heavy 1/2" in design_md
+    assert "`flights/heavy/run-0.nc`, `flights/notes.txt`" in design_md
+    per_cell = text.split("## Per cell")[1].split("## Kruskal")[0]
+    rows = [r.split("|")[1].strip() for r in per_cell.split("### Tracking error")[1]
+            .split("###")[0].splitlines() if r.startswith("| `")]
+    assert rows == ["`fa-regular+kappa=2300`", "`fa-regular+kappa=23000`", "`heavy`"]
+    kw = text.split("## Kruskal–Wallis across the cells")[1].split("## Figures")[0]
+    assert "| `work_paper2_mJ` |" in kw and "| 5 | 3 |" in kw and "paper" not in kw.splitlines()[2]
+    assert "Not evaluated: the design does not hold the paper's eight groups" in text
+    assert "no Fig. 3 or Figs. A2/A3" in text
+    js = json.loads((work / "report.json").read_text())
+    assert set(js["figures"]) == {"boxes"} and (work / "boxes.png").stat().st_size > 10_000
+    assert js["stray"] == ["flights/heavy/run-0.nc", "flights/notes.txt"]
+    assert js["settings"]["flights_per_cell"] == {"fa-regular+kappa=2300": 2,
+                                                  "fa-regular+kappa=23000": 2, "heavy": 1}
+    assert js["design"]["cells"][2]["differences"] == {"params.abdomen_scale": 10.0}
+    csv = pd.read_csv(work / "flights.csv")
+    assert list(dict.fromkeys(csv.cell)) == ["fa-regular+kappa=2300", "fa-regular+kappa=23000",
+                                             "heavy"] and set(csv.group) == {"fa-regular"}

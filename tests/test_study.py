@@ -20,14 +20,14 @@ def table():
     rows = []
     for i, g in enumerate(["fa-regular", "fs-regular", "ua-regular", "us-reduced"]):
         for r, v in enumerate(rng.normal(i * 0.6, 1.0, 9 + i)):
-            rows.append({"group": g, "run": r, "x": v})
+            rows.append({"cell": g, "run": r, "x": v})
     return pd.DataFrame(rows)
 
 
 def test_kruskal_matches_scipy(table):
     groups = ["fa-regular", "fs-regular", "ua-regular", "us-reduced"]
     kw = study.kruskal(table, "x", groups)
-    h, p = stats.kruskal(*[table.loc[table.group == g, "x"] for g in groups])
+    h, p = stats.kruskal(*[table.loc[table.cell == g, "x"] for g in groups])
     n, k = len(table), 4
     assert kw["H"] == pytest.approx(h) and kw["p"] == pytest.approx(p)
     assert kw["df"] == 3 and kw["n"] == n
@@ -35,22 +35,22 @@ def test_kruskal_matches_scipy(table):
 
 
 def test_kruskal_skips_empty_groups_and_nan(table):
-    t = pd.concat([table, pd.DataFrame([{"group": "fa-reduced", "run": 0, "x": np.nan}])])
+    t = pd.concat([table, pd.DataFrame([{"cell": "fa-reduced", "run": 0, "x": np.nan}])])
     kw = study.kruskal(t, "x")  # all eight groups asked, four have data
     assert kw["k"] == 4 and kw["groups"] == ["fa-regular", "fs-regular", "ua-regular", "us-reduced"]
-    assert study.kruskal(t[t.group == "fa-regular"], "x")["H"] != study.kruskal(t, "x")["H"]
-    assert math.isnan(study.kruskal(t[t.group == "fa-regular"], "x")["p"])
+    assert study.kruskal(t[t.cell == "fa-regular"], "x")["H"] != study.kruskal(t, "x")["H"]
+    assert math.isnan(study.kruskal(t[t.cell == "fa-regular"], "x")["p"])
 
 
 def test_kruskal_identical_values_nan():
-    t = pd.DataFrame({"group": ["fa-regular"] * 3 + ["fs-regular"] * 3, "x": [1.0] * 6})
+    t = pd.DataFrame({"cell": ["fa-regular"] * 3 + ["fs-regular"] * 3, "x": [1.0] * 6})
     assert math.isnan(study.kruskal(t, "x")["p"])
 
 
 def test_dunn_matches_scikit_posthocs(table):
     groups = ["fa-regular", "fs-regular", "ua-regular", "us-reduced"]
     got = study.dunn(table, "x", groups)
-    ref = sp.posthoc_dunn(table, val_col="x", group_col="group", p_adjust="bonferroni")
+    ref = sp.posthoc_dunn(table, val_col="x", group_col="cell", p_adjust="bonferroni")
     np.testing.assert_allclose(got.loc[groups, groups].to_numpy(),
                                ref.loc[groups, groups].to_numpy())
     full = study.dunn(table, "x")  # absent groups → NaN
@@ -108,7 +108,7 @@ def test_letters_property_random(seed):
 
 def test_best_set():
     groups = ["fa-regular", "fs-regular", "us-reduced"]
-    t = pd.DataFrame({"group": np.repeat(groups, 3), "x": [1, 2, 3, 2, 3, 4, 5, 6, 7.0]})
+    t = pd.DataFrame({"cell": np.repeat(groups, 3), "x": [1, 2, 3, 2, 3, 4, 5, 6, 7.0]})
     p = _pm(groups, [("fa-regular", "us-reduced")])
     b = study.best_set(t, "x", p, groups=groups)
     assert b["best"] == "fa-regular" and b["set"] == ["fa-regular", "fs-regular"]

@@ -67,19 +67,36 @@ def test_serial_layout_and_manifest(serial):
     assert m["generated_hash"] == SOURCE_HASH and m["status"] == "complete"
 
 
-def test_open_study_is_one_dataset_over_group_and_run(serial, tmp_path):
+def test_manifest_command_names_no_folder_of_the_machine(tmp_path):
+    """The command is recorded as the study folder sees it: `--out .`, outside files by name."""
+    out = tmp_path / "study"
+    (tmp_path / "d.toml").write_text("runs = 1\n")
+    swept(out, runs=1, groups=["fa-regular"], workers=1, **TINY,
+          command=f"moth sweep --out {out} --design {tmp_path}/d.toml --params={out}/p.toml")
+    m = json.loads((out / "manifest.json").read_text())
+    assert m["command"] == "moth sweep --out . --design …/d.toml --params=p.toml"
+    assert m["history"][-1]["command"] == m["command"]
+    assert str(tmp_path) not in (out / "manifest.json").read_text()
+    assert records.portable_command(["moth", "sweep", "--out", "study", "--config", "code-2020"],
+                                    "study", cwd=tmp_path) == \
+        "moth sweep --out . --config code-2020"
+
+
+def test_open_study_is_one_dataset_over_cell_and_run(serial, tmp_path):
     from moth.study.stats import open_study
 
     out, _ = serial
     ds = open_study(out)
-    assert list(ds["group"].values) == [g for g in GROUPS if g in PAIR]  # GROUPS order
+    assert list(ds["cell"].values) == [g for g in GROUPS if g in PAIR]  # the design's order
+    assert list(ds["group"].values) == list(ds["cell"].values) and ds["group"].dims == ("cell",)
     assert list(ds["run"].values) == [0, 1]
-    assert ds["theta"].dims == ("group", "run", "time") and ds["theta"].attrs["units"] == "rad"
-    assert ds["F"].dims == ("group", "run", "replan_time")
+    assert ds["theta"].dims == ("cell", "run", "time") and ds["theta"].attrs["units"] == "rad"
+    assert ds["F"].dims == ("cell", "run", "replan_time")
+    assert ds["summary_tracking_error_paper2"].dims == ("cell", "run")
     for g in PAIR:
         for r in range(2):
             f = load_flight(records.flight_path(out, g, r))
-            one = ds.sel(group=g, run=r)
+            one = ds.sel(cell=g, run=r)
             np.testing.assert_array_equal(one["theta"], f.states[:, 2])
             np.testing.assert_array_equal(one["tracking_error"], f.tracking_error)
             assert int(one["seed"]) == f.seed == design.flight_seed(7, g, r)  # uint64, exact

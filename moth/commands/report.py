@@ -1,30 +1,36 @@
-"""Write the study report: DIR/report.md with Fig. 3 boxplots, Fig. A2/A3 time series,
-the statistics (Kruskal–Wallis, Dunn with Bonferroni, letter groupings, Mann–Whitney)
-and the paper's computational claims beside what the study found.
+"""Write the study report: DIR/report.md for any design — the design and every cell's
+configuration differences, the flights present per cell, every per-flight metric per cell
+(median [IQR], Dunn letters), Kruskal–Wallis across the cells, every metric's boxes — and,
+where the design holds the paper's groups, Fig. 3, Figs. A2/A3 and the paper's
+computational claims beside what the study found.
 
-DIR is a folder written by ``moth sweep``. Also writes DIR/flights.csv (per-flight
-summaries) and DIR/report.json (every number of the report). With several folders
+DIR is a folder written by ``moth sweep``, or a committed one (its manifest.json and
+flights.csv without the flight files). Also writes DIR/flights.csv (per-flight summaries)
+and DIR/report.json (every number of the report). With several folders
 (``moth report DIR_A DIR_B … --out OUT``) it compares the studies instead:
 OUT/report.md with one verdict column per study for each claim, the settings that
-differ, Fig. 3 side by side and the per-group medians side by side.
+differ, Fig. 3 side by side and the per-cell medians side by side.
 """
 
 from __future__ import annotations
 
 NAME = "report"
-HELP = "statistics, figures and the paper's claims for a study folder, or several side by side"
+HELP = "statistics and figures of a study folder (the paper's claims for its groups), or several side by side"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("dirs", nargs="+", metavar="DIR", help="study folder(s) written by `moth sweep`")
+    parser.add_argument("dirs", nargs="+", metavar="DIR",
+                        help="study folder(s) written by `moth sweep` (or committed: manifest.json "
+                             "and flights.csv)")
     parser.add_argument("--out", default=None, metavar="OUT",
                         help="output folder (default: DIR for one study; required for several)")
     parser.add_argument("--alpha", type=float, default=0.05,
                         help="significance level (default 0.05)")
     parser.add_argument("--tracking-error", default="horizon-end",
                         choices=["horizon-end", "authors-matlab"],
-                        help="tracking-error definition of Fig. 3 and the tables; the claims give "
-                             "both (docs/decisions.md §D14; default horizon-end)")
+                        help="tracking-error definition of Fig. 3 and the first claims; the tables "
+                             "give every metric, the claims both (docs/decisions.md §D14; default "
+                             "horizon-end)")
 
 
 def run(args) -> int:

@@ -1,4 +1,4 @@
-"""Figures of the study report: Fig. 3 boxplots with letters, Fig. A2/A3 time series.
+"""Figures of the study report: Fig. 3 boxplots with letters, every metric per cell, Fig. A2/A3.
 
 Both functions write a PNG and return its path. They use matplotlib's object API
 (:class:`matplotlib.figure.Figure`): no pyplot, no backend switch.
@@ -19,7 +19,7 @@ from moth.model import ABDOMENS, GROUPS, TREATMENTS
 #: A metric is drawn on a log axis when its largest positive value exceeds the smallest this much.
 LOG_SPREAD = 10.0
 
-__all__ = ["LOG_SPREAD", "fig3", "fig3_compare", "spread_needs_log", "timeseries"]
+__all__ = ["LOG_SPREAD", "fig3", "fig3_compare", "metric_boxes", "spread_needs_log", "timeseries"]
 
 
 def spread_needs_log(values) -> bool:
@@ -33,26 +33,41 @@ def spread_needs_log(values) -> bool:
     return bool(v.size) and float(v.max()) > LOG_SPREAD * float(v.min())
 
 
-def _boxes(ax, df, value, letters, title, ylabel):
+def _cells(df, cells=None) -> list:
+    """The cells of a flight table with a row, in ``cells``' order (default the table's:
+    the categories of a categorical ``cell`` column, else the order of appearance)."""
+    col = df["cell"] if len(df) else []
+    if cells is None:
+        cells = list(col.cat.categories) if hasattr(col, "cat") else list(dict.fromkeys(col))
+    return [c for c in cells if len(df) and (col == c).any()]
+
+
+def _boxes(ax, df, value, letters, title, ylabel, cells=None):
+    """One box per cell with its flights as dots and its letters above; the paper's layout
+    (regular abdomen left, reduced right, the treatments as labels) when every cell is one
+    of the paper's groups, else the cells in order with their names."""
     from matplotlib.transforms import blended_transform_factory
 
     log = spread_needs_log(df[value]) if len(df) else False
-    # only the groups of the study (no empty slots), the abdomen sizes side by side with a gap
-    blocks = [[g for g in GROUPS if g.endswith(ab) and (df["group"] == g).any()]
-              for ab in ABDOMENS]
-    blocks = [(ab, b) for ab, b in zip(ABDOMENS, blocks) if b]
+    present = _cells(df, cells)
+    if present and set(present) <= set(GROUPS):
+        blocks = [(ab, [g for g in GROUPS if g.endswith(ab) and g in present]) for ab in ABDOMENS]
+        blocks = [(f"{ab} abdomen", b) for ab, b in blocks if b]
+        short = True
+    else:
+        blocks, short = [("", present)], False
     xs, data, labels, groups, centres = [], [], [], [], []
     pos = 0
-    for ab, block in blocks:
+    for name, block in blocks:
         start = pos
         for g in block:
-            x = np.asarray(df.loc[df["group"] == g, value], float)
+            x = np.asarray(df.loc[df["cell"] == g, value], float)
             xs.append(pos)
             data.append(x[np.isfinite(x) & ((x > 0) if log else True)])
-            labels.append(g.split("-")[0])
+            labels.append(g.split("-")[0] if short else g)
             groups.append(g)
             pos += 1
-        centres.append((ab, (start + pos - 1) / 2, start))
+        centres.append((name, (start + pos - 1) / 2, start))
         pos += 1
     nonempty = [k for k, d in enumerate(data) if d.size]
     if nonempty:
@@ -68,17 +83,63 @@ def _boxes(ax, df, value, letters, title, ylabel):
     for x0, g, d in zip(xs, groups, data):
         ax.text(x0, 1.01, letters.get(g, "") if d.size else "n/a", transform=tr, ha="center",
                 va="bottom", fontsize=MIN_FONT_PT + 1)
-    for k, (ab, centre, start) in enumerate(centres):
+    for k, (name, centre, start) in enumerate(centres):
         if k:
             ax.axvline(start - 1, color="0.8", lw=0.8)
-        ax.text(centre, -0.13, f"{ab} abdomen", transform=tr, ha="center", va="top")
+        if name:
+            ax.text(centre, -0.13, name, transform=tr, ha="center", va="top")
     if xs:
-        ax.set_xticks(xs, labels)
+        if short:
+            ax.set_xticks(xs, labels)
+        else:
+            ax.set_xticks(xs, labels, rotation=30, ha="right", rotation_mode="anchor",
+                          fontsize=MIN_FONT_PT)
         ax.set_xlim(min(xs) - 0.7, max(xs) + 0.7)
     ax.set_ylabel(ylabel)
     plain_ticks(ax, "y")
     ax.set_title(title, pad=16, loc="left")
     return log
+
+
+def metric_boxes(df, panels, path, cells=None) -> pathlib.Path | None:
+    """Every metric in a panel of its own: one box per cell with letters (the report of any
+    design).
+
+    Parameters
+    ----------
+    df : DataFrame
+        A flight table (complete flights) with a ``cell`` column.
+    panels : sequence of (moth.metric_table.Metric, dict cell → letters)
+        The metrics to draw, in order.
+    path : where to write the PNG.
+    cells : sequence of str, optional
+        The cells' order (default the table's).
+
+    Returns
+    -------
+    pathlib.Path or None
+        None, and no file (a stale one is removed), when there is no panel.
+    """
+    from matplotlib.figure import Figure
+
+    path = pathlib.Path(path)
+    if not panels:
+        path.unlink(missing_ok=True)
+        return None
+    present = _cells(df, cells)
+    paper = bool(present) and set(present) <= set(GROUPS)
+    ncol = min(3, len(panels))
+    nrow = -(-len(panels) // ncol)
+    width = max(4.2, 0.55 * len(present) + 1.6) if not paper else 4.6
+    label_room = 0 if paper else min(2.5, 0.09 * max(len(c) for c in present)) if present else 0
+    fig = Figure(figsize=(width * ncol, (3.4 + label_room) * nrow), layout="constrained")
+    axes = fig.subplots(nrow, ncol, squeeze=False)
+    for ax, (m, let) in zip(axes.flat, panels):
+        _boxes(ax, df, m.name, let, m.name, m.axis, cells)
+    for ax in list(axes.flat)[len(panels):]:
+        ax.remove()
+    fig.savefig(path, dpi=100)
+    return path
 
 
 def fig3(df, letters_te: dict, letters_cot: dict, path,
@@ -90,8 +151,9 @@ def fig3(df, letters_te: dict, letters_cot: dict, path,
 
     Parameters
     ----------
-    df : DataFrame from :func:`moth.study.stats.flight_table` (one row per flight).
-    letters_te, letters_cot : dict group → letters (:func:`moth.study.stats.letters`).
+    df : DataFrame from :func:`moth.study.stats.flight_table` (one row per flight; its ``cell``
+        column places the boxes).
+    letters_te, letters_cot : dict cell → letters (:func:`moth.study.stats.letters`).
     path : where to write the PNG.
     te, cot : the columns to plot (per-flight means by default).
     """

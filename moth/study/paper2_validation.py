@@ -42,22 +42,13 @@ def flight_keys(config) -> dict:
 
 
 def flight_scores(flight) -> dict:
-    """``ndTE``, ``cost`` and the work of one flight under the authors' definitions (§D15).
+    """``ndTE``, ``cost`` and the work of one flight under the authors' definitions (§D15):
+    :func:`moth.metric_table.paper2_metrics` (the goal at re-plan instant k on the
+    configuration's goal clock, at k · (goal.step or the re-plan interval): the authors'
+    curation compares the state stored at each instant with the goal sample of that instant)."""
+    from moth.metric_table import paper2_metrics
 
-    The goal at re-plan instant k is on the configuration's goal clock, at
-    k · (goal.step or the re-plan interval): the authors' curation compares the state
-    stored at each instant with the goal sample of that instant.
-    """
-    c, m = flight.config, flight.params
-    s = c.controller
-    n = len(flight.times)
-    step = c.goal.step or s.interval
-    goal_xy = c.goal.state(np.arange(n) * step)[:, :2]
-    t = TREATMENTS[m.treatment]
-    return flight_metrics(flight.times, flight.states, flight.controls, goal_xy, m1=m.m1, g=m.g,
-                          a1=m.a1, a2=m.a2, petiole_fraction=c.scaling.petiole,
-                          wing_torque=t["wing_torque"], force_shifted=t["force_shifted"],
-                          L1=m.L1, L3=m.L3)
+    return paper2_metrics(flight)
 
 
 def project_table(study_dir):

@@ -22,7 +22,7 @@ from moth.io import ResultFileError
 from moth.study.design import Cell, Design, flight_seed
 
 __all__ = ["FORMAT", "check_flight", "flight_path", "load_checked", "manifest_design",
-           "read_manifest", "stray_files", "write_manifest"]
+           "portable_command", "read_manifest", "stray_files", "write_manifest"]
 
 FORMAT = "moth-sweep/2"
 _FORMATS = ("moth-sweep/1", FORMAT)
@@ -32,6 +32,61 @@ _RUN = re.compile(r"run-(\d{3,})\.nc")
 def flight_path(out, cell: str, run: int) -> pathlib.Path:
     """``out/flights/<cell>/run-<NNN>.nc`` (at least three digits)."""
     return pathlib.Path(out) / "flights" / cell / f"run-{int(run):03d}.nc"
+
+
+#: Options whose value is a path (or a name: kept as it is unless it is a path).
+_PATH_OPTIONS = ("--out", "--design", "--config", "--params")
+
+
+def portable_command(command, out, cwd=None) -> str:
+    """A command line as the study folder records it: no path of the machine it ran on.
+
+    A path inside the study folder ``out`` becomes relative to it (``--out /work/s`` →
+    ``--out .``, ``/work/s/design.toml`` → ``design.toml``); a path outside it keeps its
+    name only (``…/design.toml``). Paths are the values of :data:`_PATH_OPTIONS`, absolute
+    or home paths, and tokens with a slash that exist (relative to ``cwd``, default the
+    working directory).
+
+    Parameters
+    ----------
+    command : str or sequence of str
+        The command line (a string is split as a shell would).
+
+    Examples
+    --------
+    >>> portable_command("moth sweep --out /data/s --design /data/d.toml --runs 4", "/data/s")
+    'moth sweep --out . --design …/d.toml --runs 4'
+    """
+    import os
+    import shlex
+
+    cwd = pathlib.Path(cwd or os.getcwd())
+    root = (cwd / pathlib.Path(out).expanduser()).resolve()
+    try:
+        tokens = shlex.split(command) if isinstance(command, str) else [str(t) for t in command]
+    except ValueError:  # unbalanced quotes: split on white space
+        tokens = str(command).split()
+
+    def place(text: str, option: bool) -> str:
+        p = pathlib.Path(text).expanduser()
+        if not (p.is_absolute() or text.startswith("~") or ((option or "/" in text)
+                                                            and (cwd / p).exists())):
+            return text
+        full = (cwd / p).resolve()
+        if full == root or root in full.parents:
+            return full.relative_to(root).as_posix() or "."
+        return f"…/{full.name}" if full.name else "…"
+
+    out_tokens, prev = [], ""
+    for tok in tokens:
+        if tok.startswith("--") and "=" in tok:
+            key, value = tok.split("=", 1)
+            tok = f"{key}={place(value, key in _PATH_OPTIONS)}"
+        elif not tok.startswith("-") or prev in _PATH_OPTIONS:
+            tok = place(tok, prev in _PATH_OPTIONS)
+        out_tokens.append(shlex.quote(tok) if not tok or any(c.isspace() for c in tok) else tok)
+        prev = tok if tok.startswith("-") else ""
+    return " ".join(out_tokens)
 
 
 def read_manifest(out) -> dict:

@@ -58,6 +58,7 @@ from moth.study.records import (
     check_flight,
     flight_path,
     manifest_design,
+    portable_command,
     read_manifest,
     stray_files,
     write_manifest,
@@ -356,7 +357,8 @@ def run_sweep(out, design: Design, workers: int | None = None, dask: str | None 
         Show progress on stderr (flights done / total, with ETA): a tqdm bar on a
         terminal, plain lines otherwise (:func:`moth.progress.progress`).
     command : str, optional
-        Command line recorded in the manifest (default ``sys.argv``).
+        Command line recorded in the manifest (default ``sys.argv``), its paths as the study
+        folder sees them (:func:`moth.study.records.portable_command`).
     log : callable, optional
         Where messages go (default: print to stderr).
 
@@ -415,7 +417,7 @@ def _sweep(out, design, workers, dask, backend, progress, command, log, t0, sour
             f"moth has {source_hash[:12]}…; kept flights are checked by configuration and seed")
     manifest = {
         "format": FORMAT,
-        "command": command if command is not None else " ".join(["moth"] + sys.argv[1:]),
+        "command": portable_command(["moth", *sys.argv[1:]] if command is None else command, out),
         "design": folder.as_dict(),
         "options": {"workers": workers, "dask": dask},
         "versions": _versions(),

@@ -1,0 +1,105 @@
+"""The committed studies (docs/results/) are data a clone can re-use: reported from the manifest
+and flights.csv alone, with the verdicts they were committed with, naming no folder of a machine."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+import re
+import shutil
+
+import pandas as pd
+import pytest
+
+from moth.study import report, stats
+from moth.study.design import flight_seed
+
+RESULTS = pathlib.Path(__file__).resolve().parent.parent / "docs" / "results"
+HYBRID = RESULTS / "hybrid-2022-2019-40x10s"
+#: Folders with a manifest: the studies a clone can report again.
+STUDIES = sorted(p.parent for p in RESULTS.glob("*/manifest.json"))
+#: The verdicts of the hybrid study's first report (commit 33481fe, the claims code before the
+#: claims were data), in its order: 8 claims, then the 3 tracking-error claims under
+#: authors-matlab.
+FIRST_VERDICTS = ["agree", "agree", "disagree", "disagree", "disagree", "agree", "disagree",
+                  "agree", "agree", "disagree", "disagree"]
+_ABSOLUTE = re.compile(r"(?<![\w.])(/work/|/tmp/|/root/|/home/|/Users/|[A-Za-z]:\\)")
+
+
+def test_no_committed_result_names_a_folder_of_a_machine():
+    texts = [p for p in RESULTS.rglob("*") if p.is_file() and p.suffix in
+             (".md", ".json", ".csv", ".toml", ".txt")]
+    assert texts
+    bad = [f"{p.relative_to(RESULTS)}: {m.group(0)}" for p in texts
+           for m in [_ABSOLUTE.search(p.read_text(encoding="utf-8", errors="replace"))] if m]
+    assert not bad, bad
+
+
+def test_the_hybrid_study_is_committed_with_its_manifest():
+    assert HYBRID in STUDIES
+    m = json.loads((HYBRID / "manifest.json").read_text())
+    assert m["format"] == "moth-sweep/2" and m["design"]["base"]["name"] == "hybrid-2022-2019"
+    assert m["history"][0]["flown"] == 320 and m["history"][0]["workers"] == 2
+    assert not (HYBRID / "flights").exists()
+    df = pd.read_csv(HYBRID / "flights.csv", dtype={"seed": str})
+    assert len(df) == 320
+    assert all(s == str(flight_seed(0, c, r)) for c, r, s in zip(df.cell, df.run, df.seed))
+
+
+@pytest.mark.parametrize("study", STUDIES, ids=[p.name for p in STUDIES])
+def test_a_committed_study_reports_again_from_its_files(study, tmp_path):
+    """On a clone (no flight files) the report reads flights.csv, checked against the manifest,
+    and gives the claims it was committed with."""
+    out = tmp_path / "r"
+    text = report.write_report(study, out=out).read_text()
+    assert "from the committed flight table `flights.csv`" in text
+    assert "Figs. A2/A3 need the flight files" in text
+    new = json.loads((out / "report.json").read_text())
+    old = json.loads((study / "report.json").read_text())
+    assert new["claims"] == old["claims"]
+    assert new["settings"] == old["settings"]
+    pd.testing.assert_frame_equal(pd.read_csv(out / "flights.csv"),
+                                  pd.read_csv(study / "flights.csv"))
+    for name in ("figA2_regular.png", "figA3_reduced.png"):
+        if (study / name).exists():
+            assert (out / name).read_bytes() == (study / name).read_bytes()
+    assert not _ABSOLUTE.search(text) and not _ABSOLUTE.search(json.dumps(new))
+
+
+def test_the_hybrid_verdicts_are_those_first_reported():
+    js = json.loads((HYBRID / "report.json").read_text())
+    assert [c["verdict"] for c in js["claims"]] == FIRST_VERDICTS
+
+
+def test_committed_studies_side_by_side(tmp_path):
+    other = tmp_path / "elsewhere" / HYBRID.name
+    shutil.copytree(HYBRID, other)
+    out = tmp_path / "cmp"
+    report.write_comparison([HYBRID, other], out)
+    text, js = (out / "report.md").read_text(), (out / "report.json").read_text()
+    assert [s["label"] for s in json.loads(js)["studies"]] == [
+        f"results/{HYBRID.name}", f"elsewhere/{HYBRID.name}"]
+    assert "**Settings that differ:** none." in text
+    assert not _ABSOLUTE.search(text) and not _ABSOLUTE.search(js)
+
+
+def test_a_flight_table_is_checked_row_by_row(tmp_path):
+    design = stats.study_design(HYBRID)
+    df = pd.read_csv(HYBRID / "flights.csv", dtype={"seed": str})
+    first = df.drop(columns=["cell", "tracking_error_paper2"])  # the first layout: group only
+    first.to_csv(tmp_path / "first.csv", index=False)
+    got = stats.read_flights_csv(tmp_path / "first.csv", design)
+    assert list(got["cell"]) == list(df["cell"]) and got.attrs["missing_metrics"] == [
+        "tracking_error_paper2"]
+    for change, match in ((lambda d: d.assign(run=d.run.where(d.index != 3, 40)),
+                           r"row 5: run 40; expected an integer in \[0, 40\)"),
+                          (lambda d: pd.concat([d, d.iloc[[7]]]), ("row 322: run 7 of cell "
+                                                                  "fa-regular appears twice")),
+                          (lambda d: d.assign(abdomen="reduced"), ("row 2: treatment-abdomen "
+                                                                  "fa-reduced, expected fa-regular")),
+                          (lambda d: d.assign(tracking_error_mean="low"),
+                           "column 'tracking_error_mean' holds non-numeric values"),
+                          (lambda d: d.drop(columns=["seed"]), r"no column\(s\) \['seed'\]")):
+        change(df).to_csv(tmp_path / "bad.csv", index=False)
+        with pytest.raises(ValueError, match=match):
+            stats.read_flights_csv(tmp_path / "bad.csv", design)
