@@ -21,10 +21,7 @@ from __future__ import annotations
 import math
 import pathlib
 
-import numpy as np
-
-from moth.metrics_authors import flight_metrics
-from moth.model import TREATMENTS
+from moth.metric_table import paper2_metrics
 
 __all__ = ["K_BASE", "flight_keys", "flight_scores", "project_table", "write_validation"]
 
@@ -46,8 +43,6 @@ def flight_scores(flight) -> dict:
     :func:`moth.metric_table.paper2_metrics` (the goal at re-plan instant k on the
     configuration's goal clock, at k · (goal.step or the re-plan interval): the authors'
     curation compares the state stored at each instant with the goal sample of that instant)."""
-    from moth.metric_table import paper2_metrics
-
     return paper2_metrics(flight)
 
 
