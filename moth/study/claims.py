@@ -173,7 +173,7 @@ def fmt(v, digits=3) -> str:
     None and non-finite values.
 
     >>> fmt(0.000123), fmt(12.345), fmt(float("nan")), fmt(7)
-    ('1.2e-04', '12.3', 'n/a', '7')
+    ('1.23e-04', '12.3', 'n/a', '7')
     """
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return "n/a"
