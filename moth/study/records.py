@@ -43,9 +43,9 @@ def portable_command(command, out, cwd=None) -> str:
 
     A path inside the study folder ``out`` becomes relative to it (``--out /work/s`` →
     ``--out .``, ``/work/s/design.toml`` → ``design.toml``); a path outside it keeps its
-    name only (``…/design.toml``). Paths are the values of :data:`_PATH_OPTIONS`, absolute
-    or home paths, and tokens with a slash that exist (relative to ``cwd``, default the
-    working directory).
+    name only (``…/design.toml``). Paths are absolute or home paths, and the values of
+    :data:`_PATH_OPTIONS` that exist (relative to ``cwd``, default the working directory);
+    other relative tokens (``scripts/study_demo.py``) are kept as they are.
 
     Parameters
     ----------
@@ -69,8 +69,7 @@ def portable_command(command, out, cwd=None) -> str:
 
     def place(text: str, option: bool) -> str:
         p = pathlib.Path(text).expanduser()
-        if not (p.is_absolute() or text.startswith("~") or ((option or "/" in text)
-                                                            and (cwd / p).exists())):
+        if not (p.is_absolute() or text.startswith("~") or (option and (cwd / p).exists())):
             return text
         full = (cwd / p).resolve()
         if full == root or root in full.parents:
