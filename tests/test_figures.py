@@ -136,7 +136,7 @@ def test_fig3_compare_labels_every_panel_with_its_units(tmp_path, monkeypatch):
     real_savefig = Figure.savefig
     monkeypatch.setattr(Figure, "savefig", lambda self, *a, **k: made.append(self) or
                         real_savefig(self, *a, **k))
-    spread = pd.DataFrame([{"group": g, "tracking_error_mean": te, "cost_of_transport_mean": c}
+    spread = pd.DataFrame([{"cell": g, "tracking_error_mean": te, "cost_of_transport_mean": c}
                            for g, te, c in [("fa-regular", 2.0, 20.0), ("ua-regular", 0.02, 21.0)]])
     narrow = spread.assign(tracking_error_mean=[1.0, 2.0], cost_of_transport_mean=[1.0, 500.0])
     figures.fig3_compare([("paper-text", narrow, {}, {}), ("authors-code", spread, {}, {})],
