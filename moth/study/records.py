@@ -44,8 +44,9 @@ def portable_command(command, out, cwd=None) -> str:
     A path inside the study folder ``out`` becomes relative to it (``--out /work/s`` →
     ``--out .``, ``/work/s/design.toml`` → ``design.toml``); a path outside it keeps its
     name only (``…/design.toml``). Paths are absolute or home paths, and the values of
-    :data:`_PATH_OPTIONS` that exist (relative to ``cwd``, default the working directory);
-    other relative tokens (``scripts/study_demo.py``) are kept as they are.
+    ``--out``, ``--design``, ``--config`` and ``--params`` that exist (relative to ``cwd``,
+    default the working directory); other relative tokens (``scripts/study_demo.py``) are
+    kept as they are.
 
     Parameters
     ----------
