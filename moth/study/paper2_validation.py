@@ -137,7 +137,9 @@ def write_validation(study_dir, out=None, authors=None) -> pathlib.Path:
               "scored with the authors' definitions (`moth.metrics_authors`), fixed before "
               "any comparison. Nothing was tuned to agree."), "",
              (f"Flights: {len(project)} ({int(complete.shape[0])} complete) in "
-             f"{project['cell'].nunique()} cells; sweep wall time {sweep_s:.0f} s; per flight "
+             f"{project['cell'].nunique()} cells; "
+             + (f"sweep wall time {sweep_s:.0f} s; " if sweep_s else "")
+             + f"{project['wall_time_s'].sum() / 3600:.1f} h of flight time; per flight "
              f"{project['wall_time_s'].median():.1f} s median."), "",
              "![all cells](fig_paper2.png)", "",
              "## Agreement by task and metric", "",
