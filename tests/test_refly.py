@@ -4,8 +4,10 @@
   again from the configuration its manifest records, gives the same per-flight means.
 - One flight of each committed study, cut short: ``tests/data/refly.npz`` holds the
   first 300 re-plans (controls, states, predicted end states, losses; float64) of
-  ``paper-text-10x10s`` fa-regular run 0 and ``authors-code-40x10s`` fs-regular run 0,
-  seeds from the studies' flights.csv. It was written by ``scripts/refly_reference.py``
+  ``paper-text-10x10s`` fa-regular run 0, ``hybrid-2022-2019-40x10s`` (first committed as
+  ``authors-code-40x10s``) fs-regular run 0 and ``validation-paper2`` vert-m1-k1-s1-e0 run 0
+  (this one cut from the flight file the sweep wrote), seeds from the studies' flights.csv;
+  each is re-flown from the configuration its study's manifest records. It was written by ``scripts/refly_reference.py``
   at commit 7ecb1ce (the engine that flew both studies: re-flown whole at that commit,
   run 0 of fa-regular of both studies and fs-regular of authors-code-40x10s reproduce
   their rows' tracking_error_mean and cost_of_transport_mean exactly). The first k
@@ -24,7 +26,6 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from moth.configuration import configuration
 from moth.controller.tracker import fly
 from moth.study.design import flight_seed
 from moth.study.records import manifest_design, read_manifest
@@ -33,7 +34,6 @@ RESULTS = pathlib.Path(__file__).parents[1] / "docs" / "results"
 DATA = pathlib.Path(__file__).resolve().parent / "data" / "refly.npz"
 REF = dict(np.load(DATA))
 FLIGHTS = sorted({k.rsplit("/", 1)[0] for k in REF if k.count("/") == 3})
-BOX = {"paper-text-10x10s": "paper-text", "authors-code-40x10s": "authors-code"}
 
 
 def test_a_committed_paper_flight_refies_bit_for_bit():
@@ -53,15 +53,18 @@ def test_a_committed_paper_flight_refies_bit_for_bit():
 
 def test_every_committed_study_has_a_reference_flight():
     studies = {p.parent.name for p in RESULTS.glob("*/flights.csv")} - {"study-5x10s"}
-    assert studies == {f.split("/")[0] for f in FLIGHTS} == set(BOX)
+    assert studies == {f.split("/")[0] for f in FLIGHTS}
 
 
 @pytest.mark.parametrize("key", FLIGHTS)
 def test_study_flight_reflies_bit_for_bit(key):
-    study, group, _run = key.split("/")
-    treatment, abdomen = group.split("-")
+    study, cell, run = key.split("/")
+    design = manifest_design(read_manifest(RESULTS / study))
+    seed = int(REF[f"{key}/seed"])
+    assert seed == flight_seed(design.seed, cell, int(run))
     n = int(REF["replans"])
-    config = configuration("paper-2022", box=BOX[study], treatment=treatment, abdomen=abdomen)
-    f = fly(config, duration=n * 0.005, seed=int(REF[f"{key}/seed"]))
+    config = design.cell(cell).config
+    f = fly(config, duration=n * config.controller.interval, seed=seed)
+    assert len(f.loss) == n
     for name in ("controls", "states", "predicted", "loss"):
         np.testing.assert_array_equal(getattr(f, name), REF[f"{key}/{name}"], err_msg=name)
