@@ -17,7 +17,10 @@ from moth.study.design import flight_seed
 RESULTS = pathlib.Path(__file__).resolve().parent.parent / "docs" / "results"
 HYBRID = RESULTS / "hybrid-2022-2019-40x10s"
 #: Folders with a manifest: the studies a clone can report again.
-STUDIES = sorted(p.parent for p in RESULTS.glob("*/manifest.json"))
+# A Paper II validation folder (comparison.csv) is written by `moth paper2`, not `moth report`:
+# tests/test_paper2_validation.py recomputes it from its committed files.
+STUDIES = sorted(p.parent for p in RESULTS.glob("*/manifest.json")
+                 if not (p.parent / "comparison.csv").exists())
 #: The verdicts of the hybrid study's first report (commit 33481fe, the claims code before the
 #: claims were data), in its order: 8 claims, then the 3 tracking-error claims under
 #: authors-matlab.

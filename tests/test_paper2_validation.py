@@ -77,3 +77,12 @@ def test_keys_of_the_committed_design_cover_the_grid():
     keys = {tuple(flight_keys(c.config).values()) for c in d.cells}
     grid = {(t, *c) for t in paper2.TASKS for c in paper2.GRID}
     assert {(k[0], *(round(v, 9) for v in k[1:])) for k in keys} == grid
+
+
+def test_the_committed_comparison_recomputes_from_the_committed_flights():
+    """Every project number of docs/results/validation-paper2/comparison.csv from its
+    flights.csv, every authors' number from their bundled CSV."""
+    comp = pd.read_csv(RESULTS / "comparison.csv")
+    flights = pd.read_csv(RESULTS / "flights.csv")
+    _recompute(comp, flights[flights["complete"]], paper2.authors_table())
+    assert len(comp) == 2 * 34 and (comp["n_project"] > 0).all()
