@@ -78,7 +78,7 @@ _JAC_EVERY = 10
 _INF = float("inf")
 
 #: The worst underestimate of the accumulated error estimate E, by fixed steps per 20 ms:
-#: max |cheap − accurate|_k / E_k per state component k (x, y, θ, φ, ẋ, ẏ, θ̇, φ̇), 2500
+#: The largest ratio of the true error to the estimate E, per state component k (x, y, θ, φ, ẋ, ẏ, θ̇, φ̇), 2500
 #: samples per state, over four runs of ``scripts/safety_factors.py``: 4 states of each
 #: regime a committed study uses (the paper's eight groups under both boxes, ``code-2019``,
 #: the Paper II grid's extremes; 280 000 samples), the paper's regimes at 4 and at 6 other
