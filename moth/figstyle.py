@@ -4,23 +4,19 @@ Angles are drawn in degrees (axis labels say "[deg]"), lengths in cm, times in s
 dimensionless quantities are labelled "(dimensionless)". Tick labels are plain
 numbers (no "2.4×10¹" on log axes), legends sit beside the axes rather than on
 the curves, and no text is smaller than :data:`MIN_FONT_PT` at the saved size.
-PNG files are written by :func:`save_figure`: without the writer's software tag, and
-with no byte run that reads as a drive path (so a committed figure never looks as if
-it named a machine's folder).
+Every figure is written by :func:`save_figure`, through the one writer of every output
+(:func:`moth.io.atomic_write`: whole or not at all); a PNG without the writer's
+software tag (a URL).
 """
 
 from __future__ import annotations
 
 import io
 import pathlib
-import re
 
-__all__ = ["DRIVE_LIKE", "MIN_FONT_PT", "legend_beside", "plain_ticks", "save_figure"]
+from moth.io import atomic_write
 
-#: A byte run that reads as a drive path ("C:/", "d:\\") where no letter precedes it.
-DRIVE_LIKE = re.compile(rb"(?<![A-Za-z])[A-Za-z]:[\\/]")
-# (zlib strategy, level): default, filtered, RLE, Huffman-only; levels 6, 9, 8, …, 1
-_ENCODINGS = [(s, lv) for s in (0, 1, 3, 2) for lv in (6, 9, 8, 7, 5, 4, 3, 2, 1)]
+__all__ = ["MIN_FONT_PT", "legend_beside", "plain_ticks", "save_figure"]
 
 #: Smallest font size used in any figure [pt] (points do not depend on the dpi).
 MIN_FONT_PT = 8
@@ -69,30 +65,29 @@ def legend_beside(ax, **kw):
                      frameon=False, **kw)
 
 
-def save_figure(fig, path, dpi: int, format: str | None = None) -> None:
-    """Save ``fig`` to ``path``; a PNG without the software tag and without a byte run
-    that reads as a drive path (:data:`DRIVE_LIKE`).
+def save_figure(fig, path, dpi: int, format: str | None = None) -> pathlib.Path:
+    """Save ``fig`` to ``path`` atomically (:func:`moth.io.atomic_write`); a PNG without the
+    software tag.
 
-    The PNG's pixels do not depend on how zlib compresses them, so the first of the
-    compression levels 6, 9, 8, …, 1 under zlib's strategies default, filtered, RLE and
-    Huffman-only whose bytes hold no such run is written (the default if none is free of
-    it; each has a chance of about 1 in 4 to hold one in 200 kB). Other formats are saved
-    as matplotlib writes them.
+    The figure is rendered in memory and written as one file: a failed write (a full disk, a
+    link or a device at ``path``) leaves no partial figure.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    path : path
+        A regular file or a new name.
+    dpi : int
+        Dots per inch.
+    format : str, optional
+        ``"png"``, ``"pdf"``, ``"svg"``, …; default from ``path``'s suffix, else PNG.
+
+    Returns
+    -------
+    pathlib.Path
     """
     fmt = (format or pathlib.Path(path).suffix.lstrip(".") or "png").lower()
-    if fmt != "png":
-        fig.savefig(path, dpi=dpi, format=fmt)
-        return
-    first = None
-    for strategy, level in _ENCODINGS:
-        buf = io.BytesIO()
-        fig.savefig(buf, dpi=dpi, format="png", metadata={"Software": None},
-                    pil_kwargs={"compress_level": level, "compress_type": strategy})
-        data = buf.getvalue()
-        first = first or data
-        if not DRIVE_LIKE.search(data):
-            break
-    else:
-        data = first
-    with open(path, "wb") as fh:
-        fh.write(data)
+    tag = {"metadata": {"Software": None}} if fmt == "png" else {}
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=dpi, format=fmt, **tag)
+    return atomic_write(path, buf.getbuffer())

@@ -11,7 +11,7 @@ import shutil
 import pandas as pd
 import pytest
 
-from moth.figstyle import DRIVE_LIKE, save_figure
+from moth.figstyle import save_figure
 from moth.study import report, stats
 from moth.study.design import flight_seed
 
@@ -39,31 +39,52 @@ def test_no_committed_result_names_a_folder_of_a_machine():
     assert not bad, bad
 
 
-def test_no_committed_figure_holds_a_byte_run_that_reads_as_a_drive_path():
-    """Compressed PNG data can spell "K:/" by chance; moth.figstyle.save_figure picks a
-    compression level whose bytes do not, and drops the writer's software tag (a URL)."""
+def test_no_committed_figure_holds_the_writers_url_tag():
+    """moth.figstyle.save_figure drops the PNG writer's software tag (a URL)."""
     pngs = sorted((RESULTS.parent).rglob("*.png"))
     pngs = [p for p in pngs if "_build" not in p.parts]
     assert pngs
     for path in pngs:
-        data = path.read_bytes()
-        assert not DRIVE_LIKE.search(data), path
-        assert b"matplotlib.org" not in data, path
+        assert b"matplotlib.org" not in path.read_bytes(), path
 
 
-def test_the_figure_writer_avoids_drive_like_bytes(tmp_path):
+@pytest.mark.parametrize("suffix", [".png", ".svg"])
+def test_figures_are_written_through_the_atomic_writer(tmp_path, monkeypatch, suffix):
+    """save_figure writes as every output is (moth.io.atomic_write): never through a link, and
+    a failed write (a full disk) is one error naming the target, leaving the old file whole
+    and no temporary beside it."""
+    import errno
+    import os
+
     import matplotlib
 
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
 
-    for k in range(12):  # k = 9: the default encoding (level 6) holds such a run
-        fig = Figure(figsize=(3, 2))
-        ax = fig.subplots()
-        ax.plot(range(50), [((i * 37 + k) % 23) for i in range(50)])
-        save_figure(fig, tmp_path / f"f{k}.png", 100)
-        assert not DRIVE_LIKE.search((tmp_path / f"f{k}.png").read_bytes())
-    assert DRIVE_LIKE.search(b"at C:/data") and not DRIVE_LIKE.search(b"https://x")
+    fig = Figure(figsize=(3, 2))
+    fig.subplots().plot(range(50), [(i * 37) % 23 for i in range(50)])
+    out = tmp_path / f"f{suffix}"
+    assert save_figure(fig, out, 100) == out
+    data = out.read_bytes()
+    assert data.startswith(b"\x89PNG" if suffix == ".png" else b"<?xml")
+    if suffix == ".png":
+        assert b"tEXtSoftware" not in data and b"matplotlib.org" not in data
+    target, link = tmp_path / f"target{suffix}", tmp_path / f"link{suffix}"
+    target.write_bytes(b"mine")
+    link.symlink_to(target.name)
+    with pytest.raises(ValueError, match="symbolic link"):
+        save_figure(fig, link, 100)
+    assert target.read_bytes() == b"mine"
+
+    def full(fd):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(os, "fsync", full)
+    with pytest.raises(OSError, match="No space left") as err:
+        save_figure(fig, target, 100)
+    assert err.value.filename == str(target)
+    assert target.read_bytes() == b"mine"
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([out.name, target.name, link.name])
 
 
 def test_the_hybrid_study_is_committed_with_its_manifest():
