@@ -29,6 +29,7 @@ COMMANDS = [
     "moth.commands.stiffness",
     "moth.commands.blind",
     "moth.commands.unblind",
+    "moth.commands.synthetic",
     "moth.commands.sweep",
     "moth.commands.report",
     "moth.commands.paper2",
@@ -40,7 +41,7 @@ HELP_GROUPS = {
     "simulate": ("configs", "fly", "plot", "animate"),
     "study": ("sweep", "report", "paper2"),
     "modal": ("modes",),
-    "experiment": ("tracks", "stiffness", "incidence", "blind", "unblind"),
+    "experiment": ("tracks", "stiffness", "incidence", "blind", "unblind", "synthetic"),
     "source checkout": ("derive",),
 }
 

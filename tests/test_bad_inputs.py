@@ -143,7 +143,7 @@ CASES = {
          "--out: {text} is an existing file; expected a folder"),
         ("no frame rate", ["{tracks}", "--strict"], "no frame rate; expected --fps"),
         ("corrupt track", ["{corrupt_tracks}", "--fps", "100"],
-         "no track could be analysed ({corrupt_tracks}/a/t.h5: malformed DeepLabCut file"),
+         "no track could be analysed: {corrupt_tracks}/a/t.h5: malformed DeepLabCut file"),
         ("non-numeric likelihood", ["{bad_likelihood}", "--fps", "100", "--strict"],
          "non-numeric x, y or likelihood cells"),
         ("wrong kind: manifest", ["{binary}"], "{binary}: not a readable manifest CSV"),
@@ -157,6 +157,30 @@ CASES = {
         ("non-finite", ["inf/5", "1/2"], "count 'inf/5' is not of the form YES/TOTAL"),
         ("huge", ["100000000000000000000/200000000000000000000", "1/2"], "0 < total <= 1e15"),
         ("yates with three groups", ["1/4", "2/4", "3/4", "--yates"], "yates: Yates' continuity correction applies to two groups only, got 3"),
+        ("names too few", ["7/40", "18/37", "--names", "sham"], "names: 1 name(s) for 2 groups"),
+        ("names missing value", ["7/40", "18/37", "--names"], "--names: expected at least one argument"),
+        ("names repeated", ["7/40", "18/37", "--names", "sham", "sham"], "names: 'sham' is given twice"),
+        ("names blank", ["7/40", "18/37", "--names", "", "sham"], "names: a blank name"),
+    ],
+    "synthetic": [
+        ("missing out", [], "the following arguments are required: --out"),
+        ("out empty", ["--out", ""], "--out: expected a folder name, got an empty path"),
+        ("out a file", ["--out", "{text}"], "--out: {text} is an existing file; expected a folder"),
+        ("out a FIFO", ["--out", "{fifo}"], "--out: {fifo} is a FIFO (named pipe); expected a folder"),
+        ("out under a file", ["--out", "{text}/x"], "--out: {text}/x is under {text}, which is a file"),
+        ("out not empty", ["--out", "{tracks}"], "--out: {tracks} is not empty; expected a new or empty folder"),
+        ("per group zero", ["--out", "{new}", "--per-group", "0"], "per_group: expected an integer in [1, 1000], got 0"),
+        ("per group wrong type", ["--out", "{new}", "--per-group", "six"], "--per-group: invalid int value: 'six'"),
+        ("huge frames", ["--out", "{new}", "--frames", BIG], "frames: expected an integer in [50, 100000]"),
+        ("too few frames", ["--out", "{new}", "--frames", "10"], "frames: expected an integer in [50, 100000], got 10"),
+        ("negative seed", ["--out", "{new}", "--seed", "-1"], "seed: expected an integer in [0, 2^64), got -1"),
+        ("huge seed", ["--out", "{new}", "--seed", BIG], "seed: expected an integer in [0, 2^64)"),
+        ("kappa nan", ["--out", "{new}", "--kappa", "nan"], "kappa: expected a number of dyn*cm/rad in (0, 1e+09], got nan"),
+        ("kappa zero", ["--out", "{new}", "--kappa", "0"], "kappa: expected a number of dyn*cm/rad in (0, 1e+09], got 0.0"),
+        ("specimens", ["--out", "{new}", "--specimens", "0"], "specimens: expected an integer in [1, 100], got 0"),
+        ("groups repeated", ["--out", "{new}", "--groups", "sham", "sham"], "groups: a name is given twice"),
+        ("groups a path", ["--out", "{new}", "--groups", "../sham"], "groups: '../sham' is not a plain folder name"),
+        ("groups too many", ["--out", "{new}", "--groups", *"abcdefghi"], "groups: expected one to eight group names, got 9"),
     ],
     "stiffness": [
         ("missing", [], "the following arguments are required: directory"),
@@ -444,7 +468,8 @@ def test_bad_input_is_one_named_line_and_exit_2(command, argv, expected, files, 
     assert not pathlib.Path(files["new"]).exists()  # refused before anything was written
 
 
-_ARGPARSE = ("expected one argument", "invalid", "required", "unrecognized")
+_ARGPARSE = ("expected one argument", "expected at least one argument", "invalid", "required",
+             "unrecognized")
 
 
 def _argparse_error(expected):

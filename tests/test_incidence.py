@@ -100,4 +100,33 @@ def test_proportions_and_odds_ratio_with_woolf_ci(monkeypatch, capsys):
     assert cli.main(["incidence", "7/40", "18/37"]) == 0
     out = capsys.readouterr().out
     assert "group 1: 7 of 40 yes (17.5 %)" in out and "group 2: 18 of 37 yes (48.6 %)" in out
-    assert "odds ratio (group 1 vs 2) = 0.224, 95% CI 0.0792 to 0.633" in out
+    assert "odds ratio of yes (group 1 vs group 2) = 0.224, 95% CI 0.0792 to 0.633" in out
+
+
+def test_groups_are_named_in_every_line(monkeypatch, capsys):
+    r = incidence([(7, 40), (18, 37)], names=["experimental", "sham"])
+    assert r.groups == ("experimental", "sham")
+    assert r.proportion_lines() == ["experimental: 7 of 40 yes (17.5 %)",
+                                    "sham: 18 of 37 yes (48.6 %)"]
+    assert "odds ratio of yes (experimental vs sham) = 0.224" in str(r)
+    assert r.as_dict()["groups"] == ["experimental", "sham"]
+    assert r.odds_ratio()["groups"] == "experimental vs sham"
+    monkeypatch.setattr(cli, "COMMANDS", ["moth.commands.incidence"])
+    assert cli.main(["incidence", "7/40", "18/37", "--names", "experimental", "sham"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("experimental: 7 of 40 yes (17.5 %)\nsham: 18 of 37 yes (48.6 %)\n")
+    assert "group 1" not in out and "(experimental vs sham)" in out
+    assert cli.main(["incidence", "7/40", "18/37", "--names", "experimental", "sham",
+                     "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["groups"] == ["experimental", "sham"]
+
+
+@pytest.mark.parametrize("names, match", [
+    (["experimental"], "names: 1 name[(]s[)] for 2 groups"),
+    (["a", "b", "c"], "names: 3 name[(]s[)] for 2 groups"),
+    (["a", " "], "names: a blank name"),
+    (["sham", "sham"], "names: 'sham' is given twice"),
+])
+def test_bad_names(names, match):
+    with pytest.raises(ValueError, match=match):
+        incidence([(7, 40), (18, 37)], names=names)

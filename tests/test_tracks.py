@@ -276,7 +276,14 @@ def test_duration_and_metrics():
     assert set(m) >= {"rms_velocity", "rms_acceleration", "tortuosity", "box_dimension",
                       "spectral_slope", "spectral_intercept", "duration"}
     assert m["duration"] == pytest.approx(2.85) and m["n_missing"] == 16
-    assert m["tortuosity"] >= 1 and 1 <= m["box_dimension"] <= 2
+    assert 1 <= m["box_dimension"] <= 2
+    # the per-track tortuosity: mean and median over the 40-frame windows with no missing frame,
+    # counted here by brute force (56 windows in frames 5-99, 150 in frames 101-289)
+    windows = [xy[i:i + 40] for i in range(len(xy) - 39) if np.isfinite(xy[i:i + 40]).all()]
+    per = [np.hypot(*np.diff(w, axis=0).T).sum() / np.hypot(*(w[-1] - w[0])) for w in windows]
+    assert len(windows) == 56 + 150
+    assert m["tortuosity"] == pytest.approx(np.mean(per), rel=1e-12)
+    assert m["tortuosity_median"] == pytest.approx(np.median(per), rel=1e-12)
 
 
 def test_metric_input_errors():
@@ -303,7 +310,7 @@ def only(monkeypatch):
 
 
 def test_commands_registered():
-    for name in ("tracks", "incidence", "stiffness", "blind", "unblind"):
+    for name in ("tracks", "incidence", "stiffness", "blind", "unblind", "synthetic"):
         assert f"moth.commands.{name}" in cli.COMMANDS
 
 
@@ -346,6 +353,102 @@ def test_cli_tracks_manifest_and_errors(tmp_path, only, capsys):
     assert len(pd.read_csv(out / "tests.csv")) == 7
     assert cli.main(["tracks", str(man), "--out", str(out), "--fps", "100", "--bodypart", "tail"]) == 2
     err = capsys.readouterr().err
-    assert "t0.csv" in err and "no bodypart 'tail'" in err and "head" in err
+    assert "all 4 tracks: no bodypart 'tail'; available: head" in err  # said once, not per file
+    assert err.count("no bodypart") == 1
     assert cli.main(["tracks", str(man), "--out", str(out), "--fps", "100", "--window", "100"]) == 2
     assert "too short for one window" in capsys.readouterr().err
+
+
+def _two_groups(src, sizes=(("sham", 1.0), ("restricted", 6.0)), n=3, frames=120):
+    """Two groups of random walks with different step sizes (so different extents)."""
+    for g, step in sizes:
+        (src / g).mkdir(parents=True)
+        for i in range(n):
+            write_dlc(src / g / f"{g}{i}.csv",
+                      {"head": (random_walk(frames, 10 * i + len(g), step), np.ones(frames))})
+    return src
+
+
+def test_a_problem_every_track_shares_is_said_once(tmp_path, only, capsys):
+    only("tracks")
+    src = _two_groups(tmp_path / "tracks")
+    assert cli.main(["tracks", str(src), "--out", str(tmp_path / "out")]) == 2  # no --fps
+    err = capsys.readouterr().err
+    assert err.count("no frame rate") == 1 and "all 6 tracks: no frame rate" in err, err
+    assert err.count("\n") == 1 and "sham0.csv" not in err
+
+
+def test_a_problem_some_tracks_share_is_said_once_and_skipped_csv_lists_each(
+        tmp_path, only, capsys):
+    only("tracks")
+    src = _two_groups(tmp_path / "tracks")
+    for i in range(3):  # three tracks too short for the 40-frame window, one problem
+        write_dlc(src / "sham" / f"short{i}.csv", {"head": (random_walk(30, i), np.ones(30))})
+    out = tmp_path / "out"
+    assert cli.main(["tracks", str(src), "--out", str(out), "--fps", "100"]) == 0
+    printed = capsys.readouterr().out
+    lines = [ln for ln in printed.splitlines() if "skipped" in ln and "too short" in ln]
+    assert len(lines) == 1, printed
+    assert "3 tracks (short0.csv, short1.csv, short2.csv): track too short" in lines[0]
+    skipped = pd.read_csv(out / "skipped.csv")
+    assert sorted(pd.Series(skipped["file"]).map(lambda f: f.rsplit("/", 1)[1])) == [
+        "short0.csv", "short1.csv", "short2.csv"]
+    assert list(skipped.columns) == ["file", "treatment", "reason"]
+
+
+def test_skipped_csv_is_written_when_nothing_is_skipped(tmp_path, only):
+    only("tracks")
+    src = _two_groups(tmp_path / "tracks")
+    out = tmp_path / "out"
+    assert cli.main(["tracks", str(src), "--out", str(out), "--fps", "100"]) == 0
+    assert (out / "skipped.csv").read_text().strip() == "file,treatment,reason"
+    assert pd.read_csv(out / "skipped.csv").empty
+
+
+def test_both_groups_are_drawn_on_one_axis_range(tmp_path):
+    from moth.experiment.compare import compare_tracks, figures
+
+    src = _two_groups(tmp_path / "tracks")  # restricted spreads six times as far as sham
+    res = compare_tracks(src, fps=100)
+    fig, _ = figures(res)
+    axes = [ax for ax in fig.axes if ax.get_title()]
+    assert len(axes) == 2
+    (x0, y0), (x1, y1) = ((ax.get_xlim(), ax.get_ylim()) for ax in axes)
+    assert x0 == pytest.approx(x1) and y0 == pytest.approx(y1)
+    assert y0[0] > y0[1]  # image coordinates: y grows downwards
+    every = np.vstack([tr.xy for tr, _ in res.tracks])
+    assert min(x0) <= every[:, 0].min() and every[:, 0].max() <= max(x0)
+    assert min(y0) <= every[:, 1].min() and every[:, 1].max() <= max(y0)
+    sham = np.vstack([tr.xy for tr, g in res.tracks if g == "sham"])
+    assert np.ptp(sham[:, 0]) < 0.5 * (max(x0) - min(x0))  # sham's own range would be narrower
+
+
+def test_cli_synthetic_writes_tracks_moth_tracks_reads(tmp_path, only, capsys):
+    only("synthetic")
+    out = tmp_path / "example"
+    assert cli.main(["synthetic", "--out", str(out), "--per-group", "3", "--frames", "120"]) == 0
+    assert "6 DeepLabCut tracks" in capsys.readouterr().out
+    files = sorted(p.relative_to(out).as_posix() for p in (out / "tracks").rglob("*.csv"))
+    assert files == [f"tracks/{g}/{g}-0{i}.csv" for g in ("restricted", "sham") for i in (1, 2, 3)]
+    tr = load_dlc(out / "tracks" / "sham" / "sham-01.csv", fps=100)
+    assert tr.xy.shape == (120, 2) and np.isfinite(tr.xy).all()
+    assert (out / "lever" / "trials.csv").is_file()
+    only("tracks")
+    assert cli.main(["tracks", str(out / "tracks"), "--fps", "100", "--out",
+                     str(tmp_path / "out")]) == 0
+    table = pd.read_csv(tmp_path / "out" / "metrics.csv")
+    med = table.groupby("treatment")["rms_velocity [px/s]"].median()
+    assert med["restricted"] > 1.5 * med["sham"]  # 4 px against 2 px steps per frame
+    only("synthetic")
+    assert cli.main(["synthetic", "--out", str(out)]) == 2  # never over files
+    assert "is not empty" in capsys.readouterr().err
+
+
+def test_cli_synthetic_lever_trials_give_their_kappa(tmp_path, only, capsys):
+    only("synthetic")
+    out = tmp_path / "example"
+    assert cli.main(["synthetic", "--out", str(out), "--kappa", "30000", "--per-group", "1"]) == 0
+    from moth.experiment.stiffness import analyse_directory
+
+    _, fit = analyse_directory(out / "lever")
+    assert fit.ci[0] < 30000 < fit.ci[1] and fit.kappa == pytest.approx(30000, rel=0.02)

@@ -12,11 +12,12 @@ both) only the ``.h5`` is read. The frame rate is --fps, a manifest's fps, or
 DeepLabCut's ``_meta.pickle`` beside the file; a track with none is skipped.
 Gaps of up to --max-gap frames are filled by linear interpolation and the
 track optionally smoothed (movement.filtering). A track that cannot be
-analysed is skipped and reported (--strict: an error). Writes ``metrics.csv``
-(one row per track, units in the column names), ``tests.csv`` (exact
-Wilcoxon rank-sum test per metric, two groups only), ``skipped.csv``,
-``settings.json``, ``tracks.png`` and ``metrics.png`` to ``--out``; a rerun
-removes what it no longer writes.
+analysed is skipped and reported (--strict: an error); a problem several
+tracks share is said once. Writes ``metrics.csv`` (one row per track, units in
+the column names), ``tests.csv`` (exact Wilcoxon rank-sum test per metric, two
+groups only), ``skipped.csv`` (always; only its header if none was skipped),
+``settings.json``, ``tracks.png`` (both groups on one axis range) and
+``metrics.png`` to ``--out``; a rerun removes what it no longer writes.
 """
 
 from __future__ import annotations
@@ -60,7 +61,7 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     from moth import validate
-    from moth.experiment.compare import OUTPUT_FILES, compare_tracks, write_outputs
+    from moth.experiment.compare import OUTPUT_FILES, compare_tracks, skip_summary, write_outputs
     from moth.io import refuse_overwriting_inputs
 
     out = validate.output_dir("--out", args.out)
@@ -75,8 +76,8 @@ def run(args) -> int:
     write_outputs(res, out)
     print(f"{len(res.table)} tracks analysed, {len(res.skipped)} skipped, in {len(res.groups)} "
           f"group(s); metrics -> {out / 'metrics.csv'}")
-    for r in res.skipped.itertuples():
-        print(f"  skipped {r.file}: {r.reason}")
+    for line in skip_summary(res.skipped):
+        print(f"  skipped {line}")
     if res.tests is not None:
         print(f"exact Wilcoxon rank-sum, {res.groups[0]} vs {res.groups[1]}:")
         for r in res.tests.itertuples():

@@ -371,7 +371,7 @@ def unblind(scores_csv, key_csv, yates: bool = False, fisher: bool = True) -> Un
     if len(tally) < 2:
         raise ValueError(f"{scores_csv}: scores cover {len(tally)} treatment(s); need two or more")
     test = incidence(list(zip(tally["yes"], tally["total"])), yates=yates,
-                     fisher=fisher and len(tally) == 2)
+                     fisher=fisher and len(tally) == 2, names=[str(t) for t in tally.index])
     rank_sum = None
     if len(tally) == 2:
         a, b = (per_clip.loc[per_clip["treatment"] == t, "fraction"].to_numpy() for t in tally.index)

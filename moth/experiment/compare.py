@@ -11,12 +11,14 @@ When a track exists as both ``NAME.h5`` and ``NAME.csv`` (DeepLabCut writes
 both) only the ``.h5`` is read. :func:`compare_tracks` returns one row of
 metrics per track and, for exactly two treatments, an exact Wilcoxon rank-sum
 (Mann–Whitney U) test per metric; :func:`write_outputs` writes ``metrics.csv``,
-``tests.csv``, ``skipped.csv``, ``settings.json``, ``tracks.png`` and
-``metrics.png``.
+``tests.csv``, ``skipped.csv`` (always; only its header when nothing was
+skipped), ``settings.json``, ``tracks.png`` and ``metrics.png``.
 
 A track that cannot be analysed (malformed file, missing body part, no frame
 rate, too short, no NaN-free window) is skipped and reported with its file and
-the reason; the others are analysed. ``strict=True`` makes a skip an error.
+the reason; the others are analysed. A problem several tracks share (a frame
+rate none of them has, say) is reported once with the number of tracks
+(:func:`skip_summary`). ``strict=True`` makes a skip an error.
 Metric columns carry their unit, e.g. ``rms_velocity [cm/s]`` with a scale
 (cm per pixel) or ``[px/s]`` without.
 """
@@ -31,8 +33,9 @@ import numpy as np
 from moth.experiment.path_metrics import TORTUOSITY_WINDOW
 from moth.io import output_folder
 
-__all__ = ["METRICS", "OUTPUT_FILES", "TrackComparison", "compare_tracks", "figures", "find_tracks", "metric_column",
-           "rank_sum_tests", "write_outputs"]
+__all__ = ["METRICS", "OUTPUT_FILES", "SKIPPED_COLUMNS", "TrackComparison", "compare_tracks",
+           "figures", "find_tracks", "metric_column", "rank_sum_tests", "skip_summary",
+           "write_outputs"]
 
 #: Metrics compared between groups, in table order.
 METRICS = (
@@ -54,6 +57,47 @@ UNITS = {"rms_velocity": "L/s", "rms_acceleration": "L/s^2", "tortuosity": "1",
 #: Every file :func:`write_outputs` may write (``moth tracks --out``).
 OUTPUT_FILES = ("metrics.csv", "tests.csv", "skipped.csv", "settings.json", "tracks.png",
                 "metrics.png")
+
+#: Columns of ``skipped.csv`` (and of :attr:`TrackComparison.skipped`).
+SKIPPED_COLUMNS = ("file", "treatment", "reason")
+
+
+def skip_summary(skipped, total: int | None = None, names: int = 3) -> list[str]:
+    """One line per problem of the skipped tracks: a problem shared by several is said once.
+
+    Parameters
+    ----------
+    skipped : DataFrame
+        Columns :data:`SKIPPED_COLUMNS`, one row per skipped track.
+    total : int, optional
+        Tracks found in all; a problem of every one of them says "all N tracks".
+    names : int
+        File names listed per shared problem at most (the rest are in ``skipped.csv``).
+
+    Returns
+    -------
+    list of str
+        ``"FILE: REASON"`` for a problem of one track, ``"3 tracks (a.csv, b.csv, c.csv):
+        REASON"`` for a shared one, ``"all 8 tracks: REASON"`` for one of every track; in
+        the order the problems first appear.
+
+    >>> import pandas as pd
+    >>> rows = [("a/x.csv", "a", "no frame rate"), ("b/y.csv", "b", "no frame rate")]
+    >>> skip_summary(pd.DataFrame(rows, columns=SKIPPED_COLUMNS), total=2)
+    ['all 2 tracks: no frame rate']
+    """
+    lines = []
+    for reason, files in skipped.groupby("reason", sort=False)["file"]:
+        files = list(files)
+        if len(files) == 1:
+            lines.append(f"{files[0]}: {reason}")
+        elif total is not None and len(files) == total:
+            lines.append(f"all {total} tracks: {reason}")
+        else:
+            shown = [Path(f).name for f in files[:names]]
+            more = ", …" if len(files) > names else ""
+            lines.append(f"{len(files)} tracks ({', '.join(shown)}{more}): {reason}")
+    return lines
 
 
 def metric_column(metric: str, unit: str) -> str:
@@ -313,10 +357,10 @@ def compare_tracks(source, bodypart: str = "head", individual: str | None = None
                      "fps_source": "manifest" if _given(e, "fps") else tr.fps_source,
                      "unit": tr.unit, **m})
         tracks.append((tr, e["treatment"]))
-    skipped = pd.DataFrame(skipped, columns=["file", "treatment", "reason"])
+    skipped = pd.DataFrame(skipped, columns=list(SKIPPED_COLUMNS))
     if not rows:
-        why = "; ".join(f"{r.file}: {r.reason}" for r in skipped.itertuples())
-        raise ValueError(f"{source}: no track could be analysed ({why})")
+        why = "; ".join(skip_summary(skipped, total=len(skipped)))
+        raise ValueError(f"{source}: no track could be analysed: {why}")
     units = sorted({r["unit"] for r in rows})
     if len(units) > 1:
         raise ValueError(f"{source}: tracks in {' and '.join(units)}; expected one unit (give every "
@@ -367,8 +411,10 @@ def figures(result: TrackComparison):
     """The tracks per group and the metric boxes per group.
 
     Positions are in :attr:`TrackComparison.length_unit` (image coordinates: y
-    grows downwards); every metric panel says its unit. One legend entry per
-    track (its file name) while a group has at most 12 tracks.
+    grows downwards); every group's panel has the same axis range (that of all the
+    tracks), so the groups' paths compare at a glance; every metric panel says its
+    unit. One legend entry per track (its file name) while a group has at most 12
+    tracks.
 
     Returns
     -------
@@ -382,6 +428,7 @@ def figures(result: TrackComparison):
     groups, table, L = result.groups, result.table, result.length_unit
     fig_tracks = Figure(figsize=(5.2 * len(groups), 4), layout="constrained")
     axes = fig_tracks.subplots(1, len(groups), squeeze=False)[0]
+    xlim, ylim = _common_range([tr.xy for tr, _ in result.tracks])
     for ax, g in zip(axes, groups):
         mine = [tr for tr, grp in result.tracks if grp == g]
         for tr in mine:
@@ -389,8 +436,9 @@ def figures(result: TrackComparison):
             ax.plot(tr.xy[:, 0], tr.xy[:, 1], lw=0.8, label=name)
         ax.set_title(f"{g} ({len(mine)} tracks, {mine[0].bodypart if mine else ''})",
                      fontsize=MIN_FONT_PT + 2)
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.invert_yaxis()  # image coordinates
+        ax.set_xlim(*xlim)
+        ax.set_ylim(ylim[1], ylim[0])  # image coordinates: y grows downwards
+        ax.set_aspect("equal", adjustable="box")  # the range stays; the box takes the shape
         ax.set_xlabel(f"x [{L}]")
         ax.set_ylabel(f"y [{L}] (image, downwards)")
         plain_ticks(ax, "both")
@@ -418,16 +466,35 @@ def figures(result: TrackComparison):
     return fig_tracks, fig_metrics
 
 
+def _common_range(xys, margin: float = 0.04) -> tuple[tuple, tuple]:
+    """One (x, y) axis range holding every finite position of ``xys``, a square one.
+
+    Both ranges have the larger side's length (so equal aspect needs no other range),
+    centred on the positions, with ``margin`` of it on each side.
+    """
+    pts = np.vstack([np.asarray(xy, float).reshape(-1, 2) for xy in xys] or [np.zeros((0, 2))])
+    pts = pts[np.isfinite(pts).all(axis=1)]
+    if not len(pts):
+        return (0.0, 1.0), (0.0, 1.0)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    half = max(float(np.max(hi - lo)), 1e-9) * (0.5 + margin)
+    mid = (lo + hi) / 2
+    return (mid[0] - half, mid[0] + half), (mid[1] - half, mid[1] + half)
+
+
 def write_outputs(result: TrackComparison, out) -> list[Path]:
     """Write the result files into ``out`` as one set (:func:`moth.io.output_folder`).
 
-    ``metrics.csv``, ``tests.csv`` (two groups only), ``skipped.csv`` (only if
-    a track was skipped), ``settings.json`` (every option, the skips, the
-    package version), ``tracks.png`` and ``metrics.png``. A file an earlier run
+    ``metrics.csv``, ``tests.csv`` (two groups only), ``skipped.csv`` (always:
+    one row per skipped track, only the header :data:`SKIPPED_COLUMNS` when none
+    was), ``settings.json`` (every option, the skips, the package version),
+    ``tracks.png`` and ``metrics.png``. A file an earlier run
     wrote and this one does not (e.g. ``tests.csv`` when there is now one
     group) is removed. Returns the paths written.
     """
     import json
+
+    import pandas as pd
 
     from moth import __version__
     from moth.figstyle import save_figure
@@ -440,10 +507,10 @@ def write_outputs(result: TrackComparison, out) -> list[Path]:
         if result.tests is not None:
             names.append("tests.csv")
             result.tests.to_csv(stage / names[-1], index=False)
-        skipped = result.skipped if result.skipped is not None else []
-        if len(skipped):
-            names.append("skipped.csv")
-            skipped.to_csv(stage / names[-1], index=False)
+        skipped = result.skipped if result.skipped is not None else pd.DataFrame(
+            columns=list(SKIPPED_COLUMNS))
+        names.append("skipped.csv")  # always: a reader finds "none skipped", not a missing file
+        skipped.to_csv(stage / names[-1], index=False)
         names.append("settings.json")
         record = {"moth_version": __version__, **(result.settings or {}),
                   "tracks_analysed": len(result.table), "tracks_skipped": len(skipped),

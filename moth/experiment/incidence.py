@@ -7,7 +7,8 @@ flight"). :func:`incidence` reproduces that and optionally adds Fisher's exact
 test. It also gives each group's proportion and, for two groups, the effect
 size: the odds ratio of yes in the first group against the second, with
 Woolf's (log) 95 % confidence interval (paper's counts: 0.224, 95 % CI 0.079 to
-0.633).
+0.633). Groups are named by ``names`` (default "group 1", "group 2", ...), and
+every line of the result says which group it is about.
 """
 
 from __future__ import annotations
@@ -41,6 +42,8 @@ class IncidenceResult:
         Two-sided Fisher's exact P (2 x 2 only), if asked for.
     table : ndarray, shape (groups, 2)
         Counts, columns yes / no.
+    names : tuple of str
+        The groups' names, in the order of ``table`` (default "group 1", "group 2", ...).
     """
 
     chi2: float
@@ -50,11 +53,17 @@ class IncidenceResult:
     yates: bool
     fisher_p: float | None
     table: np.ndarray
+    names: tuple = ()
+
+    @property
+    def groups(self) -> tuple:
+        """The groups' names: :attr:`names`, or "group 1", "group 2", ... without them."""
+        return tuple(self.names) or tuple(f"group {k}" for k in range(1, len(self.table) + 1))
 
     def proportion_lines(self) -> list:
-        """One line per group: "group 1: 7 of 40 yes (17.5 %)"."""
-        return [f"group {k}: {y} of {y + n} yes ({100 * y / (y + n):.1f} %)"
-                for k, (y, n) in enumerate(self.table, start=1)]
+        """One line per group: "sham: 18 of 37 yes (48.6 %)" ("group 2: ..." unnamed)."""
+        return [f"{g}: {y} of {y + n} yes ({100 * y / (y + n):.1f} %)"
+                for g, (y, n) in zip(self.groups, self.table)]
 
     @property
     def proportions(self) -> list:
@@ -72,7 +81,8 @@ class IncidenceResult:
         -------
         dict or None
             ``odds_ratio``, ``ci_low``, ``ci_high``, ``confidence``, ``corrected``,
-            ``groups`` ("1 vs 2"); None unless there are exactly two groups.
+            ``groups`` ("experimental vs sham", or "group 1 vs group 2" unnamed); None
+            unless there are exactly two groups.
         """
         import math
 
@@ -90,7 +100,7 @@ class IncidenceResult:
         z = float(norm.ppf(0.5 + confidence / 2))
         return {"odds_ratio": or_, "ci_low": math.exp(math.log(or_) - z * se),
                 "ci_high": math.exp(math.log(or_) + z * se), "confidence": confidence,
-                "corrected": corrected, "groups": "1 vs 2"}
+                "corrected": corrected, "groups": " vs ".join(self.groups)}
 
     def as_dict(self) -> dict:
         """Plain-Python form (JSON-ready)."""
@@ -101,6 +111,7 @@ class IncidenceResult:
             "p": self.p,
             "yates": self.yates,
             "fisher_p": self.fisher_p,
+            "groups": list(self.groups),
             "yes": [int(v) for v in self.table[:, 0]],
             "total": [int(v) for v in self.table.sum(axis=1)],
             "proportions": self.proportions,
@@ -117,7 +128,7 @@ class IncidenceResult:
         lines.append(s)
         o = self.odds_ratio()
         if o is not None:
-            lines.append(f"odds ratio (group 1 vs 2) = {o['odds_ratio']:.3g}, "
+            lines.append(f"odds ratio of yes ({o['groups']}) = {o['odds_ratio']:.3g}, "
                          f"{o['confidence']:.0%} CI {o['ci_low']:.3g} to {o['ci_high']:.3g} (Woolf"
                          + (", 0.5 added to every cell" if o["corrected"] else "") + ")")
         return "\n".join(lines)
@@ -134,7 +145,7 @@ def parse_count(text: str) -> tuple[int, int]:
         raise ValueError(f"count {text!r} is not of the form YES/TOTAL, e.g. 7/40") from None
 
 
-def incidence(counts, yates: bool = False, fisher: bool = False) -> IncidenceResult:
+def incidence(counts, yates: bool = False, fisher: bool = False, names=None) -> IncidenceResult:
     """Chi-squared test of equal incidence across groups.
 
     Parameters
@@ -146,6 +157,9 @@ def incidence(counts, yates: bool = False, fisher: bool = False) -> IncidenceRes
         not silently skipped). Default False, as in the paper.
     fisher : bool
         Also compute Fisher's exact test (2 x 2 only).
+    names : sequence of str, optional
+        One name per group, in the order of ``counts`` (e.g. ``["experimental", "sham"]``),
+        used in every line of the result; default "group 1", "group 2", ...
 
     Returns
     -------
@@ -155,8 +169,9 @@ def incidence(counts, yates: bool = False, fisher: bool = False) -> IncidenceRes
     ------
     ValueError
         Fewer than two groups, ``yates`` with more than two, counts that are not integers with
-        ``0 <= yes <= total``, an empty group, or a column of zeros (every
-        trial yes, or none: the test is undefined).
+        ``0 <= yes <= total``, an empty group, a column of zeros (every
+        trial yes, or none: the test is undefined), or ``names`` that are not one distinct,
+        non-blank name per group.
 
     Notes
     -----
@@ -190,6 +205,7 @@ def incidence(counts, yates: bool = False, fisher: bool = False) -> IncidenceRes
         rows.append((yes, total - yes))
     if len(rows) < 2:
         raise ValueError(f"need at least two groups, got {len(rows)}")
+    names = _names(names, len(rows))
     table = np.array(rows, dtype=np.int64)
     if yates and len(rows) != 2:
         raise ValueError(f"yates: Yates' continuity correction applies to two groups only, got "
@@ -210,4 +226,23 @@ def incidence(counts, yates: bool = False, fisher: bool = False) -> IncidenceRes
         yates=bool(yates and df == 1),
         fisher_p=fisher_p,
         table=table,
+        names=names,
     )
+
+
+def _names(names, groups: int) -> tuple:
+    """``names`` as a tuple of one distinct, non-blank name per group (() for None)."""
+    if names is None:
+        return ()
+    if isinstance(names, str):
+        names = [names]
+    names = tuple(str(n).strip() for n in names)
+    if len(names) != groups:
+        raise ValueError(f"names: {len(names)} name(s) for {groups} groups; expected one name "
+                         "per YES/TOTAL count, in the same order")
+    if not all(names):
+        raise ValueError("names: a blank name; expected a name per group, e.g. experimental sham")
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ValueError(f"names: {dup[0]!r} is given twice; expected a distinct name per group")
+    return names

@@ -413,8 +413,9 @@ def load_dlc(
     if fps is None:
         fps, fps_source = dlc_metadata_fps(path), "metadata"
         if fps is None:
-            raise ValueError(f"{path}: no frame rate; expected --fps (or a manifest fps column): "
-                             f"there is no DeepLabCut {path.stem}_meta.pickle with fps beside it")
+            # the same words for every file (moth tracks says a shared problem once)
+            raise ValueError(f"{path}: no frame rate; expected --fps, a manifest fps column or "
+                             "DeepLabCut's <name>_meta.pickle with fps beside the track")
     pos = ds["position"].sel(keypoints=bodypart, individuals=ind)
     conf = ds["confidence"].sel(keypoints=bodypart, individuals=ind)
     lk = np.asarray(conf.values, dtype=float)
