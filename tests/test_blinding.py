@@ -47,7 +47,10 @@ def test_shuffle_depends_on_seed_only(tmp_path):
         orders.append(list(pd.read_csv(res.key_path)["original"]))
     assert orders[0] == orders[1] and orders[0] != orders[2]
     assert sorted(orders[0]) == sorted(orders[2])
-    assert blind(tmp_path / "v", tmp_path / "d").seed >= 0  # a drawn seed is recorded
+    drawn = blind(tmp_path / "v", tmp_path / "d")  # a drawn seed is recorded: it redoes the order
+    again = blind(tmp_path / "v", tmp_path / "e", seed=drawn.seed)
+    assert list(pd.read_csv(drawn.key_path)["original"]) == list(pd.read_csv(again.key_path)[
+        "original"])
 
 
 def test_never_overwrites_a_key(tmp_path):

@@ -18,8 +18,10 @@ def test_fly_read_back_plot(tmp_path, capsys):
     assert rc == 0
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert summary["group"] == "fs-reduced" and summary["replans"] == 4
-    assert 1 <= summary["refined_min"] <= summary["refined_max"] <= 40  # certified: a few of 40
     f = load_flight(out)
+    # the file's own counts; certified: a few of 40 (all 40 would be the brute force)
+    assert (summary["refined_min"], summary["refined_max"]) == (f.refined.min(), f.refined.max())
+    assert summary["refined_max"] < 40 and len(f.refined) == 4
     assert f.params.group == "fs-reduced" and f.seed == 5
     assert summary["tracking_error_mean"] == pytest.approx(float(np.mean(f.tracking_error)))
     import xarray as xr

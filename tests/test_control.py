@@ -123,4 +123,8 @@ def test_bad_options_name_the_option(kw, match):
 
 
 def test_control_box_is_a_frozen_dataclass():
-    assert dataclasses.is_dataclass(ControlBox) and ControlBox().F == (0.0, 44300.0)
+    box = ControlBox()
+    assert dataclasses.is_dataclass(box) and box.F == (0.0, 44300.0)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        box.F = (0.0, 1.0)
+    assert box.F == (0.0, 44300.0)

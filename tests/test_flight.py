@@ -122,7 +122,12 @@ def test_summary_reports_refined_samples(flight):
     s = flight.summary()
     assert flight.refined.dtype == np.int64 and flight.refined.shape == flight.loss.shape
     assert s["refined_min"] == flight.refined.min() and s["refined_max"] == flight.refined.max()
-    assert 1 <= s["refined_min"] <= s["refined_max"] <= flight.settings["samples"]
+    # against the brute force (every sample accurate): the same flight, all 16 samples refined
+    # in every re-plan; the screened flight refines fewer
+    brute = flown(flight.params, duration=0.02, samples=16, seed=11, screen_steps=None)
+    np.testing.assert_array_equal(brute.controls, flight.controls)
+    assert list(brute.refined) == [16] * len(flight.refined)
+    assert s["refined_max"] < 16 and brute.summary()["refined_min"] == 16
     f = dataclasses.replace(flight, refined=np.array([3, 8, 5, 1]))
     s = f.summary()
     assert (s["refined_min"], s["refined_median"], s["refined_max"]) == (1, 4.0, 8)

@@ -206,3 +206,18 @@ def test_the_strategies_reach_both_outcomes(place, fly_short):
     assert outcome(["incidence", "7/40", "18/37", "5/9", "--yates"], place) == 2
     assert outcome(["fly", f"--out={pathlib.Path(place) / 'ok.nc'}", *fly_short], place) == 0
     assert outcome(["fly", f"--out={place / 'fifo'}", *fly_short], place) == 2
+
+
+def test_hypothesis_keeps_nothing_in_the_checkout():
+    """Hypothesis's caches (examples, unicode_data, constants) go to a temporary folder
+    (tests/conftest.py), not to ``.hypothesis/`` in the working folder or the checkout."""
+    from hypothesis import configuration
+
+    try:
+        where = configuration.storage_directory("constants", intent_to_write=False)
+    except TypeError:  # an older Hypothesis
+        where = configuration.storage_directory("constants")
+    home = pathlib.Path(getattr(where, "path", where)).resolve()
+    root = pathlib.Path(__file__).resolve().parent.parent
+    for folder in (root, pathlib.Path.cwd().resolve()):
+        assert folder != home and folder not in home.parents, (home, folder)
