@@ -20,7 +20,9 @@ help:
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e ".[dev,docs]"
+	@# setuptools' notice on every editable install ("Editable installation. Please be
+	@# careful with folders ...") is silenced; every other warning is shown.
+	PYTHONWARNINGS="ignore:Editable installation" $(PY) -m pip install --quiet -e ".[dev,docs]"
 	touch $(STAMP)
 
 venv: $(STAMP)

@@ -14,14 +14,24 @@ def test_wheel_has_only_the_moth_package(tmp_path):
     shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(
         ".venv", ".git", "build", "demo-out", "*.egg-info", "__pycache__", "docs", "notebooks"))
     out = tmp_path / "wheel"
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
-                    "--quiet", "-w", str(out), str(src)], check=True, capture_output=True)
+    build = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps",
+                            "--no-build-isolation", "--quiet", "-w", str(out), str(src)],
+                           check=True, capture_output=True, text=True)
+    # packages and package data declared (pyproject [tool.setuptools]): a quiet build
+    assert "warning" not in (build.stdout + build.stderr).lower(), build.stdout + build.stderr
     (wheel,) = out.glob("*.whl")
     names = zipfile.ZipFile(wheel).namelist()
     tops = {n.split("/")[0] for n in names}
     assert {t for t in tops if not t.endswith(".dist-info")} == {"moth"}
     generated = {pathlib.PurePosixPath(n).name for n in names if n.startswith("moth/generated/")}
-    assert {"__init__.py", "dynamics.py", "kernels.py", "energy.py", "linear.py"} <= generated
+    emitted = {p.name for p in (ROOT / "generated").glob("*.py")}
+    assert {"__init__.py", "dynamics.py", "kernels.py", "energy.py", "linear.py", "lanes.py",
+            "solvers.py"} <= emitted
+    assert emitted <= generated, sorted(emitted - generated)
+    # the named configurations (moth.configuration reads them from the installed package)
+    configs = {f"moth/configs/{p.name}" for p in (ROOT / "moth" / "configs").glob("*.toml")}
+    assert "moth/configs/paper-2022.toml" in configs and configs <= set(names), sorted(
+        configs - set(names))
     assert not any(n.startswith("moth/derive") for n in names)
     # every module of the source tree is in the wheel (a subpackage missing from
     # pyproject's `packages` list would be left out silently)
