@@ -54,3 +54,17 @@ def test_requires_python_allows_only_versions_with_tomllib():
     low = tuple(int(x) for x in re.fullmatch(r">=\s*(\d+)\.(\d+)", spec.strip()).groups())
     uses_tomllib = any("import tomllib" in p.read_text() for p in (ROOT / "moth").rglob("*.py"))
     assert uses_tomllib and low >= (3, 11), spec
+
+
+def test_citation_names_the_paper_by_its_doi():
+    """CITATION.cff parses (YAML, CFF 1.2.0) and its preferred citation carries the paper's DOI."""
+    import re
+
+    import yaml
+
+    cff = yaml.safe_load((ROOT / "CITATION.cff").read_text(encoding="utf-8"))
+    assert cff["cff-version"] == "1.2.0" and cff["type"] == "software"
+    paper = cff["preferred-citation"]
+    assert paper["type"] == "article" and paper["journal"] == "Integrative Organismal Biology"
+    assert re.fullmatch(r"10\.\d{4,9}(\.\d+)?/[A-Za-z0-9:/_;\-\.\(\)\[\]\\]+", paper["doi"])
+    assert paper["doi"] == "10.1093/iob/obac039"
