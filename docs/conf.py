@@ -19,7 +19,11 @@ extensions = [
     "numpydoc",
     "myst_nb",
     "moth_docs",  # docs/_ext: API pages, command pages and the notebook, generated at each build
+    "moth_math",  # docs/_ext: $...$ drawn as SVG by matplotlib at build time (no MathJax, no TeX)
 ]
+
+# Math offline: MathJax would load its script from the network when a page is viewed.
+html_math_renderer = "mathtext"
 
 # Markdown (MyST) and notebooks; GitHub-style anchors so "decisions.md#d13-..." links work.
 source_suffix = {".md": "myst-nb", ".ipynb": "myst-nb"}
@@ -60,7 +64,7 @@ html_static_path = ["_static"]
 html_css_files = ["moth.css"]
 html_theme_options = {
     "navigation_with_keys": False,
-    "header_links_before_dropdown": 5,
+    "header_links_before_dropdown": 4,
     "show_toc_level": 2,
     # the study reports' wide tables get the right-hand column's room
     "secondary_sidebar_items": {"results/*/report": []},
@@ -70,6 +74,7 @@ html_theme_options = {
 # No left sidebar on the pages that have no sub-pages (it would be an empty "Section Navigation").
 html_sidebars = {page: [] for page in (
     "index", "usage", "notebooks/walkthrough", "configurations", "model", "decisions", "engine",
-    "study", "layout", "developing", "changelog", "citing")}
+    "engine-levers", "engine-gpu", "experiments", "study", "layout", "developing", "changelog",
+    "citing")}
 html_show_sourcelink = False
 html_last_updated_fmt = None

@@ -6,6 +6,7 @@ a page with its --help text; and the Markdown pages link only to files that exis
 """
 
 import importlib.util
+import os
 import pathlib
 import re
 
@@ -114,3 +115,108 @@ def test_markdown_links_point_to_existing_files():
             if not path.exists():
                 bad.append(f"{page.relative_to(ROOT)} -> {target}")
     assert not bad, bad
+
+
+def _ext_module(name):
+    spec = importlib.util.spec_from_file_location(name, DOCS / "_ext" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_repository_links_go_to_the_generated_pages_on_the_site(ext):
+    """A page links to repository files (so the link works when browsing the repository); the
+    site turns each into the page generated from that file."""
+    page = DOCS / "index.md"
+    cases = {"../notebooks/walkthrough.ipynb": "notebooks/walkthrough.ipynb",
+             "../moth/commands/": "commands/index.md",
+             "../moth/commands/tracks.py": "commands/tracks.md",
+             "../moth/": "api/index.md",
+             "../moth/experiment/": "api/moth.experiment.md",
+             "../moth/experiment/compare.py": "api/moth.experiment.compare.md",
+             "../generated/dynamics.py": "api/moth.generated.dynamics.md"}
+    for target, site in cases.items():
+        assert (page.parent / target).exists(), target  # it works in the repository
+        assert ext.site_link(page, target) == site, target
+    assert ext.site_link(DOCS / "results" / "index.md", "../../moth/commands/fly.py") == \
+        "../commands/fly.md"
+    for other in ("usage.md", "decisions.md#d3-drag", "https://example.org/moth/x.py",
+                  "../CITATION.cff", "../scripts/model_schematic.py"):
+        assert ext.site_link(page, other) is None, other
+    text = "[a](../moth/commands/tracks.py#options) and [b](usage.md) and [c](../moth/)"
+    assert ext.repository_links(page, text) == (
+        "[a](commands/tracks.md#options) and [b](usage.md) and [c](api/index.md)")
+
+
+def test_the_pages_link_to_repository_files_not_to_generated_ones():
+    """The site's generated folders (api/, commands/, notebooks/) do not exist in the
+    repository: a page that links there has a broken link when the repository is browsed."""
+    bad = []
+    for page in DOCS.glob("*.md"):
+        if page.name in ("usage.md",):  # the command table's page: its owner links there still
+            continue
+        for target in re.findall(r"\]\(([^)#\s]+)", page.read_text()):
+            path = pathlib.Path(os.path.normpath(page.parent / target))
+            if path.parent == DOCS or path == DOCS:
+                continue
+            if any(path.is_relative_to(DOCS / g) for g in ("api", "commands", "notebooks")):
+                bad.append(f"{page.name} -> {target}")
+    assert not bad, bad
+
+
+def test_bare_uris_that_are_not_web_links_become_text(ext):
+    from docutils.core import publish_doctree
+    from docutils.nodes import reference
+
+    tree = publish_doctree("Where it comes from (repository, commit, file:line), see "
+                           "https://example.org and P2:337.\n",
+                           settings_overrides={"report_level": 5})
+    assert {r["refuri"] for r in tree.findall(reference)} >= {"file:line", "https://example.org"}
+    assert ext.bare_uris_as_text(tree) >= 1
+    assert [r["refuri"] for r in tree.findall(reference)] == ["https://example.org"]
+    assert "file:line" in tree.astext()
+
+
+def test_every_formula_of_the_pages_is_drawn_offline(tmp_path):
+    """The site's math renderer (docs/_ext/moth_math.py) draws each $...$ of the Markdown pages
+    as an SVG with matplotlib: no MathJax, no network, no TeX."""
+    mm = _ext_module("moth_math")
+    conf = (DOCS / "conf.py").read_text()
+    assert 'html_math_renderer = "mathtext"' in conf and '"moth_math"' in conf
+    formulas = []
+    for page in DOCS.rglob("*.md"):
+        if "_build" in page.parts:
+            continue
+        text = page.read_text()
+        formulas += re.findall(r"^\$\$(.+?)\$\$$", text, re.MULTILINE)
+        inline = re.sub(r"^\$\$.+?\$\$$", "", text, flags=re.MULTILINE)
+        inline = re.sub(r"`[^`\n]*`", "", inline)  # code spans hold no math
+        formulas += re.findall(r"(?<![\\$\w])\$([^$\s][^$\n]*?[^$\s\\]|[^$\s])\$(?![\w$])",
+                               inline)
+    assert len(formulas) >= 10  # the model page's equations of motion, at least
+    for latex in formulas:
+        name, depth = mm.render(latex.strip(), tmp_path, 13.0)
+        svg = (tmp_path / name).read_text()
+        assert "<path" in svg and "<script" not in svg and "http://www.w3.org" in svg
+        assert "dc:date" not in svg  # the same formula, the same bytes
+        assert depth >= 0
+    with pytest.raises(Exception, match="cannot read the formula"):
+        mm.render(r"\begin{aligned} x \end{aligned}", tmp_path, 13.0)
+
+
+def test_no_placeholder_and_no_issue_numbers_in_page_titles():
+    for page in [*DOCS.rglob("*.md"), ROOT / "README.md"]:
+        if {"_build", "api", "commands", "notebooks"} & set(page.relative_to(DOCS.parent).parts):
+            continue
+        text = page.read_text()
+        assert "Placeholder: to be completed" not in text, page
+        title = next((ln for ln in text.splitlines() if ln.startswith("# ")), "")
+        assert not re.search(r"\(issue \d+\)|\bEngine II\b", title), (page, title)
+
+
+def test_the_animation_on_the_home_page_and_in_the_readme_is_small():
+    gif = DOCS / "_static" / "flight.gif"
+    assert gif.stat().st_size < 1.5e6
+    assert "](_static/flight.gif)" in (DOCS / "index.md").read_text()
+    readme = (ROOT / "README.md").read_text().split("\n\n")
+    assert readme[0].startswith("# ") and "](docs/_static/flight.gif)" in readme[2]

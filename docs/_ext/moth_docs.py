@@ -11,6 +11,16 @@ At ``config-inited`` (before Sphinx lists the sources) it writes, into the (git-
 * ``notebooks/walkthrough.ipynb``: a copy of the walkthrough, which myst-nb executes.
 
 Each folder is emptied first, so a module that is gone leaves no page behind.
+
+Two fixes to what the pages say, at build time:
+
+* the Markdown pages link to files of the repository, so that the links work when the
+  repository is browsed (on GitHub, say): ``../notebooks/walkthrough.ipynb``,
+  ``../moth/commands/tracks.py``, ``../moth/experiment/``. On the site such a link goes to
+  the page generated from that file (:func:`site_link`, at ``source-read``);
+* docutils reads any ``word:word`` that looks like a URI as a link: "file:line" in a
+  docstring became a link to nowhere. A bare "link" whose scheme is not a web one is made
+  plain text again (:func:`bare_uris_as_text`, at ``doctree-read``).
 """
 
 from __future__ import annotations
@@ -26,8 +36,9 @@ import pkgutil
 import re
 import shutil
 
-__all__ = ["api_page", "command_pages", "generate", "module_members", "module_sections_as_rubrics",
-           "plain_bars", "public_modules", "setup", "write_api_pages", "write_command_pages"]
+__all__ = ["api_page", "bare_uris_as_text", "command_pages", "generate", "module_members",
+           "module_sections_as_rubrics", "plain_bars", "public_modules", "repository_links",
+           "setup", "site_link", "write_api_pages", "write_command_pages"]
 
 DOCS = pathlib.Path(__file__).resolve().parent.parent
 ROOT = DOCS.parent
@@ -281,8 +292,97 @@ def plain_bars(app, what, name, obj, options, lines) -> None:
         lines[i] = "``".join(parts)
 
 
+def site_link(page: pathlib.Path, target: str, root: pathlib.Path = ROOT,
+              docs: pathlib.Path = DOCS) -> str | None:
+    """The site's link for ``target``, a link of the Markdown page ``page`` to a repository
+    file that the site shows as a generated page; None for any other link.
+
+    ``../notebooks/NAME.ipynb`` → ``notebooks/NAME.ipynb`` (the executed copy);
+    ``../moth/commands/`` → ``commands/index.md``, ``../moth/commands/NAME.py`` →
+    ``commands/NAME.md`` (its ``--help``); ``../moth/`` → ``api/index.md``, any other
+    module or package of ``moth/`` (or ``generated/``, installed as ``moth.generated``) →
+    ``api/<module>.md``. The result is relative to ``page``'s folder.
+
+    >>> site_link(DOCS / "index.md", "../moth/commands/tracks.py")
+    'commands/tracks.md'
+    >>> site_link(DOCS / "results" / "index.md", "../../moth/experiment/")
+    '../api/moth.experiment.md'
+    >>> site_link(DOCS / "index.md", "usage.md") is None
+    True
+    """
+    if "://" in target or target.startswith(("#", "mailto:")):
+        return None
+    path = pathlib.Path(os.path.normpath(page.parent / target))
+    try:
+        rel = path.relative_to(root)
+    except ValueError:
+        return None
+    parts = rel.parts
+    new = None
+    if len(parts) == 2 and parts[0] == "notebooks" and rel.suffix == ".ipynb":
+        new = docs / "notebooks" / parts[1]
+    elif parts[:2] == ("moth", "commands") and len(parts) <= 3:
+        name = "index" if len(parts) == 2 or rel.stem == "__init__" else rel.stem
+        new = docs / "commands" / f"{name}.md"
+    elif parts == ("moth",):
+        new = docs / "api" / "index.md"
+    elif parts[:1] in (("moth",), ("generated",)):
+        mod = list(parts[1:])
+        if mod and mod[-1].endswith(".py"):
+            mod[-1] = mod[-1][:-3]
+        if mod and mod[-1] == "__init__":
+            mod = mod[:-1]
+        base = ["moth", "generated"] if parts[0] == "generated" else ["moth"]
+        new = docs / "api" / (".".join(base + mod) + ".md")
+    if new is None:
+        return None
+    return pathlib.Path(os.path.relpath(new, page.parent)).as_posix()
+
+
+#: A Markdown link's target (and its #anchor): ``](target#anchor)``.
+_LINK = re.compile(r"(\]\()([^)\s#]+)(#[^)\s]*)?\)")
+
+
+def repository_links(page: pathlib.Path, text: str) -> str:
+    """``text`` of the Markdown page ``page`` with its repository links pointing to the site's
+    pages instead (:func:`site_link`); every other link is left as it is."""
+    def swap(m):
+        new = site_link(page, m.group(2))
+        return m.group(0) if new is None else f"{m.group(1)}{new}{m.group(3) or ''})"
+
+    return _LINK.sub(swap, text)
+
+
+def _on_source_read(app, docname, source) -> None:
+    page = pathlib.Path(app.env.doc2path(docname))
+    if page.suffix == ".md":
+        source[0] = repository_links(page, source[0])
+
+
+#: Schemes a bare URI in a docstring or page may keep as a link.
+WEB_SCHEMES = ("http", "https", "mailto", "ftp")
+
+
+def bare_uris_as_text(doctree) -> int:
+    """Turn the bare "links" docutils found in plain text (``file:line``, ``P2:337``) whose
+    scheme is not a web one back into text; return how many. A link written as one, with
+    text of its own, is kept."""
+    from docutils import nodes
+
+    count = 0
+    for ref in list(doctree.findall(nodes.reference)):
+        uri = ref.get("refuri", "")
+        scheme = uri.split(":", 1)[0].lower() if ":" in uri else ""
+        if scheme and scheme not in WEB_SCHEMES and ref.astext() == uri:
+            ref.replace_self(nodes.Text(uri))
+            count += 1
+    return count
+
+
 def setup(app):
     app.connect("config-inited", lambda app, config: generate(pathlib.Path(app.srcdir)))
+    app.connect("source-read", _on_source_read)
+    app.connect("doctree-read", lambda app, doctree: bare_uris_as_text(doctree))
     app.connect("autodoc-process-docstring", module_sections_as_rubrics)
     app.connect("autodoc-process-docstring", plain_bars, priority=600)  # after numpydoc
     return {"parallel_read_safe": True, "parallel_write_safe": True}
