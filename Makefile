@@ -30,11 +30,14 @@ venv: $(STAMP)
 derive: $(STAMP)
 	$(PY) -m derive --out generated
 
+# Under two hash seeds: generated/ is fresh and the derivation does not depend on the seed.
 check-generated: $(STAMP)
-	$(PY) -m derive --check generated
+	PYTHONHASHSEED=1 $(PY) -m derive --check generated
+	PYTHONHASHSEED=2 $(PY) -m derive --check generated
 
+# The tests marked slow derive generated/ twice, as check-generated does: `pytest tests` runs them.
 test: $(STAMP)
-	$(PY) -m pytest -q -n $(JOBS) --dist loadfile tests
+	$(PY) -m pytest -q -n $(JOBS) --dist loadfile -m "not slow" tests
 	$(PY) -m pytest -q --doctest-modules moth
 	$(PY) -m pytest -q --nbmake notebooks
 
