@@ -65,10 +65,14 @@ def test_flights_csv_paths_relative_to_the_study(tiny_study, tmp_path, monkeypat
     work = tmp_path / "moved"
     shutil.copytree(tiny_study, work)
     monkeypatch.chdir(tmp_path)                 # a relative study path, another cwd
-    report.write_report("moved")
+    report.write_report("moved", figures=False)
     csv = pd.read_csv(work / "flights.csv")
     assert csv["path"].iloc[0] == "flights/fa-regular/run-000.nc"
     assert all((work / p).exists() for p in csv["path"])
+    # no figure drawn, none left of an earlier report (the set is of this run), and it says so
+    assert not list(work.glob("*.png")) and json.loads((work / "report.json").read_text())[
+        "figures"] == {}
+    assert "Not drawn (`write_report(..., figures=False)`)." in (work / "report.md").read_text()
 
 
 def test_report_names_corrupt_file(tiny_study, tmp_path):
@@ -252,7 +256,7 @@ def test_report_refuses_file_in_another_groups_folder(two_studies, tmp_path):
     for name in ("run-1.nc", "run-0001.nc", "run-abc.nc"):
         shutil.copy(records.flight_path(a, "fa-regular", 1), misplaced.parent / name)
     shutil.copy(records.flight_path(a, "fa-regular", 1), records.flight_path(work, "fa-regular", 7))
-    report.write_report(work)
+    report.write_report(work, figures=False)
     df = pd.read_csv(work / "flights.csv")
     assert len(df) == len(list((a / "flights").glob("*/run-*.nc")))
 

@@ -400,7 +400,8 @@ def _definitions_md() -> list:
 
 
 def write_report(study_dir, alpha: float = 0.05, out=None,
-                 tracking_error_definition: str = "horizon-end") -> pathlib.Path:
+                 tracking_error_definition: str = "horizon-end",
+                 figures: bool = True) -> pathlib.Path:
     """Write ``report.md`` (with figures, ``flights.csv`` and ``report.json``) for one study.
 
     Parameters
@@ -415,6 +416,9 @@ def write_report(study_dir, alpha: float = 0.05, out=None,
     tracking_error_definition : {"horizon-end", "authors-matlab"}
         The tracking error of Fig. 3 and of the first claims (docs/decisions.md §D14); the
         tables give every metric and the claims are given under both definitions.
+    figures : bool
+        False: no figure is drawn (the text, ``flights.csv`` and ``report.json`` only; the
+        report says so).
 
     Raises
     ------
@@ -431,7 +435,7 @@ def write_report(study_dir, alpha: float = 0.05, out=None,
     st = _Study(study_dir)
     folder = pathlib.Path(out) if out is not None else st.dir
     with output_folder(folder, "report", REPORT_FILES, last="report.md") as stage:
-        _write_report_files(stage, st, alpha, tracking_error_definition)
+        _write_report_files(stage, st, alpha, tracking_error_definition, figures)
     return folder / "report.md"
 
 
@@ -440,7 +444,7 @@ REPORT_FILES = ("flights.csv", "boxes.png", "fig3.png", "figA2_regular.png", "fi
                 "report.json", "report.md")
 
 
-def _write_report_files(d, st: _Study, alpha, tracking_error_definition):
+def _write_report_files(d, st: _Study, alpha, tracking_error_definition, figures=True):
     """The files of :func:`write_report`, written into the (staging) folder ``d``."""
     from moth.io import atomic_write
 
@@ -448,7 +452,8 @@ def _write_report_files(d, st: _Study, alpha, tracking_error_definition):
     sc = st.settings(tracking_error_definition)
     cl = (paper_claims.claim_rows(st.pan, alpha, st.design.duration, tracking_error_definition)
           if st.paper else [])
-    figs, fig_md = _figures(st, d, tracking_error_definition)
+    figs, fig_md = (_figures(st, d, tracking_error_definition) if figures else
+                    ({}, ["## Figures", "", "Not drawn (`write_report(..., figures=False)`).", ""]))
 
     from moth.study.records import portable_command
 
