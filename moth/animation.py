@@ -18,7 +18,9 @@ axes [cm]:
 * the goal the re-plan steers to (the flower 20 ms ahead, at the end of the
   horizon, as recorded in the flight) and its trail over the last
   :data:`TRAIL_S` seconds, with the joint's trail;
-* the time and the re-plan's tracking error (eq. 4, body lengths) in the corner.
+* the time and the re-plan's tracking error (eq. 4, body lengths) in the corner, and
+  the configuration, seed and control box in the title
+  (:func:`moth.plots.configuration_label`: a variant reads differently from its base).
 
 Frame k shows the flight at time t0 + k · speed / fps: the state recorded at the
 latest re-plan at or before that time (one every 5 ms) and the controls held from
@@ -43,6 +45,7 @@ import time
 import numpy as np
 
 from moth.figstyle import MIN_FONT_PT, save_figure
+from moth.plots import configuration_label
 
 __all__ = [
     "ARC_AT_MAX_DEG",
@@ -293,7 +296,8 @@ class _Scene:
         self.fig = Figure(figsize=_SIZE_IN, dpi=_DPI)
         self.canvas = FigureCanvasAgg(self.fig)
         self.ax = ax = self.fig.add_axes(_AXES)
-        self.fig.suptitle(f"{p.group}, seed {flight.seed}, control box {box.name}",
+        self.fig.suptitle(f"{configuration_label(flight.config)}, seed {flight.seed}, "
+                          f"control box {box.name}",
                           x=0.09, ha="left", fontsize=MIN_FONT_PT + 3)
         ax.set_xlabel("x [cm]")
         ax.set_ylabel("y [cm]")

@@ -11,34 +11,136 @@ import numpy as np
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 
 
-def _flight(n=20):
+def _flight(n=20, config=None, treatment="fa", interval=0.005):
     from moth.flight import Flight
     from moth.model import params
 
-    t = np.arange(n + 1) * 0.005
+    t = np.arange(n + 1) * interval
     states = np.zeros((n + 1, 8))
     states[:, 1] = np.sin(t)
     states[:, 2] = math.pi / 2 + 0.1 * t
     states[:, 3] = 3 * math.pi / 2 + 0.2 * t
+    controls = np.column_stack([np.linspace(0, 44300, n), np.linspace(0, 2 * math.pi, n),
+                                np.linspace(-1e5, 1e5, n), np.linspace(1e5, -1e5, n)])
+    if treatment in ("ua", "us"):
+        controls[:, 3] = 0.0
     z = np.zeros(n)
-    return Flight(times=t, states=states, controls=np.zeros((n, 4)), predicted=states[1:],
+    p = config.model if config is not None else params(treatment)
+    return Flight(times=t, states=states, controls=controls, predicted=states[1:],
                   goal=np.zeros((n, 8)), loss=z, diverged=z.astype(np.int64),
                   refined=np.full(n, 8), tracking_error=z + 0.1, work=z + 1.0,
-                  cost_of_transport=z + 2.0, params=params(), settings={"horizon": 0.02},
-                  seed=1)
+                  cost_of_transport=z + 2.0, params=p,
+                  settings={"horizon": 0.02, "box": "paper-text"}, seed=1, config=config)
 
 
 def test_flight_panels_are_in_degrees():
-    from moth.plots import PANELS, flight_panels
+    from moth.plots import CONTROL_PANELS, PANELS, flight_panels
 
     f = _flight()
     fig = flight_panels(f)
     labels = [ax.get_ylabel() for ax in fig.axes]
-    assert labels == [p[0] for p in PANELS]
-    assert labels[2:] == ["θ [deg]", "φ [deg]", "φ − θ − 180° [deg]"]
+    assert labels == [p[0] for p in PANELS] + [p[0] for p in CONTROL_PANELS]
+    assert labels[2:5] == ["θ [deg]", "φ [deg]", "φ − θ − 180° [deg]"]
+    assert labels[5:] == ["F [dyn]", "α [deg]", "τ_abdo [dyn·cm]", "τ_wing [dyn·cm]"]
     np.testing.assert_allclose(fig.axes[2].lines[0].get_ydata(), np.degrees(f.states[:, 2]))
     flex = np.degrees(f.states[:, 3] - f.states[:, 2] - math.pi)
     np.testing.assert_allclose(fig.axes[4].lines[0].get_ydata(), flex)
+
+
+def _goal_line(ax):
+    (line,) = [ln for ln in ax.lines if ln.get_label().startswith("goal")]
+    return line
+
+
+def test_the_goal_drawn_is_the_flights_own_not_the_papers():
+    """A flight aiming at θ = π/4 draws its goal at 45°, not the paper's 90° (issue 28: the
+    code-2019 figures drew 90° over flights holding 45°); a hovering flight's goal y is 0."""
+    from moth.configuration import configuration
+    from moth.plots import flight_panels
+
+    f = _flight(config=configuration("paper-2022", goal__theta=math.pi / 4))
+    theta_ax = flight_panels(f).axes[2]
+    line = _goal_line(theta_ax)
+    np.testing.assert_allclose(line.get_ydata(), 45.0)
+    assert line.get_label() == "goal θ = 45°"
+    paper = _goal_line(flight_panels(_flight(config=configuration("paper-2022"))).axes[2])
+    np.testing.assert_allclose(paper.get_ydata(), 90.0)
+    hover = _flight(config=configuration("paper-2022", goal__task="hover"))
+    y = _goal_line(flight_panels(hover).axes[1])
+    np.testing.assert_array_equal(y.get_ydata(), 0.0)
+    assert y.get_label() == "goal y = 0 (hover)"
+
+
+def test_the_goal_drawn_runs_on_the_goals_clock():
+    """code-2019's goal runs on a clock of its own (re-plan k aims at the flower at k · step):
+    at the re-plan instants the drawn goal is the one the metrics compare each state with."""
+    from moth.configuration import configuration
+    from moth.metric_table import goal_at_instants
+    from moth.plots import draw_panels, goal_states
+
+    c = configuration("code-2019", goal__amplitude=7.0)
+    f = _flight(200, config=c, interval=c.controller.horizon * c.controller.execute)
+    np.testing.assert_array_equal(goal_states(f, f.times), goal_at_instants(f))
+    from matplotlib.figure import Figure
+
+    axes = Figure().subplots(5, 1)
+    draw_panels(axes, f)
+    line = _goal_line(axes[1])
+    drawn = np.interp(f.times, line.get_xdata(), line.get_ydata())
+    np.testing.assert_allclose(drawn, goal_at_instants(f)[:, 1], atol=0.02)
+    # not the flower at the flight's own time (the clocks part: 5.0001 ms, 5.0505 ms)
+    from moth.controller.goal import y_goal
+
+    assert np.max(np.abs(drawn - y_goal(f.times, 7.0))) > 0.05
+    assert line.get_label() == "goal y (eq. 2, A₁ = 7 cm, f₁ = 0.2 Hz)"
+    np.testing.assert_allclose(_goal_line(axes[2]).get_ydata(), 45.0)
+
+
+def test_moth_plot_draws_the_controls_with_the_box():
+    from moth.plots import flight_panels
+
+    f = _flight()
+    fig = flight_panels(f)
+    force, alpha, tau_abdo, tau_wing = fig.axes[5:]
+    (held,) = [ln for ln in force.lines if ln.get_drawstyle() == "steps-post"]
+    np.testing.assert_array_equal(held.get_xdata(), f.times)
+    np.testing.assert_array_equal(held.get_ydata()[:-1], f.controls[:, 0])
+    np.testing.assert_allclose(alpha.lines[0].get_ydata()[:-1], np.degrees(f.controls[:, 1]))
+    np.testing.assert_array_equal(tau_wing.lines[0].get_ydata()[:-1], f.controls[:, 3])
+    box = [ln for ln in tau_abdo.lines if ln.get_label() == "control box bounds (paper-text)"]
+    assert len(box) == 1 and np.nanmin(box[0].get_ydata()) == -1e5
+    assert np.nanmax(box[0].get_ydata()) == 1e5
+    alpha_box = next(ln for ln in alpha.lines if ln.get_label().startswith("control box"))
+    assert np.nanmax(alpha_box.get_ydata()) == 360.0
+    ua = flight_panels(_flight(treatment="ua")).axes[8]
+    assert "ua is underactuated" in ua.lines[0].get_label()
+
+
+def test_titles_name_the_configuration_not_only_the_group(tmp_path, monkeypatch):
+    """A kappa = 46000 variant of paper-2022 fa-regular reads differently from paper-2022
+    itself, in moth plot's figure, in the study's Figs. A2/A3 and in the animation."""
+    from matplotlib.figure import Figure
+
+    from moth import animation
+    from moth.configuration import configuration
+    from moth.plots import flight_panels
+    from moth.study import figures
+
+    plain = _flight(config=configuration("paper-2022"))
+    stiff = _flight(config=configuration("paper-2022", kappa=46000.0))
+    assert flight_panels(plain).get_suptitle().startswith("paper-2022 · fa-regular, seed 1")
+    title = flight_panels(stiff).get_suptitle()
+    assert title.startswith("paper-2022+changes (kappa=46000) · fa-regular, seed 1")
+    assert "control box paper-text" in title
+    assert animation.snapshot(stiff, 0.0).get_suptitle().startswith(
+        "paper-2022+changes (kappa=46000) · fa-regular, seed 1")
+    made = []
+    real = Figure.savefig
+    monkeypatch.setattr(Figure, "savefig", lambda self, *a, **k: made.append(self) or
+                        real(self, *a, **k))
+    figures.timeseries({"fa": stiff}, "regular", tmp_path / "a2.png")
+    assert made[-1].get_suptitle().startswith("paper-2022+changes (kappa=46000) · regular abdomen")
+    assert made[-1].axes[0].get_title().startswith("fa-regular ")
 
 
 def test_report_timeseries_draws_the_same_panels(tmp_path, monkeypatch):

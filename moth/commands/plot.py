@@ -1,6 +1,11 @@
-"""Draw the panels of the paper's Fig. A2 from a flight result file.
+"""Draw the panels of the paper's Fig. A2 from a flight result file, and the controls beside them.
 
-x; y with the goal; θ; φ; and the flexion φ − θ − π, all against time.
+The states: x; y with the goal; θ with the goal; φ; and the flexion φ − θ − π, all against
+time, with the flight's own goal (its configuration's task, θ, amplitude and clock). The
+controls: the wing force F [dyn], its angle α [deg] and the torques τ_abdo, τ_wing
+[dyn·cm], each held from its re-plan to the next, with the flight's control box. The
+title names the configuration (``paper-2022+changes (kappa=46000) · fa-regular``), the
+seed, the flight time, the control box and the mean tracking error and cost of transport.
 """
 
 from __future__ import annotations
@@ -8,7 +13,7 @@ from __future__ import annotations
 import pathlib
 
 NAME = "plot"
-HELP = "draw Fig. A2-style panels (x, y with goal, θ, φ, flexion) of a flight file"
+HELP = "draw a flight file's states (Fig. A2 panels, with its goal) and controls"
 
 
 def add_arguments(p):

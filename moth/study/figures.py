@@ -176,8 +176,9 @@ def timeseries(flights: dict, abdomen: str, path, title: str = "") -> pathlib.Pa
     """Fig. A2/A3-style panels (:func:`moth.plots.draw_panels`), one column per treatment flown.
 
     Only treatments with a flight get a column (no empty panels); angles in
-    degrees, lengths in cm, the goals drawn over the flown times and in the legend
-    beside the last column.
+    degrees, lengths in cm, each flight's own goal (its configuration's) drawn over the
+    flown times and in the legend beside the last column. The title names the
+    configuration (:func:`moth.plots.configuration_label`), each column its cell.
 
     Parameters
     ----------
@@ -192,7 +193,7 @@ def timeseries(flights: dict, abdomen: str, path, title: str = "") -> pathlib.Pa
     """
     from matplotlib.figure import Figure
 
-    from moth.plots import PANELS, draw_panels
+    from moth.plots import PANELS, draw_panels, label_parts
 
     path = pathlib.Path(path)
     present = [tr for tr in TREATMENTS if flights.get(tr) is not None]
@@ -205,12 +206,17 @@ def timeseries(flights: dict, abdomen: str, path, title: str = "") -> pathlib.Pa
     axes = fig.subplots(len(PANELS), ncol, sharex="col", squeeze=False)
     fig.subplots_adjust(left=0.9 / width, right=1 - 1.9 / width, bottom=0.06, top=0.92,
                         wspace=0.45, hspace=0.15)
+    parts = {tr: label_parts(flights[tr].config) for tr in present}
+    heads = {head for head, _ in parts.values()}
     for j, tr in enumerate(present):
         f = flights[tr]
-        axes[0, j].set_title(f"{tr}-{abdomen}  (seed …{str(f.seed)[-4:]})",
-                             fontsize=MIN_FONT_PT + 2)
+        head, cell = parts[tr]
+        column = cell if len(heads) == 1 else f"{head} · {cell}"
+        axes[0, j].set_title(f"{column}  (seed …{str(f.seed)[-4:]})", fontsize=MIN_FONT_PT + 2)
         draw_panels(axes[:, j], f, ylabels=j == 0, legend=j == ncol - 1)
-    fig.suptitle(title or f"{abdomen} abdomen: the flight with the median tracking error per group")
+    named = f"{heads.pop()} · " if len(heads) == 1 else ""
+    fig.suptitle(title or f"{named}{abdomen} abdomen: the flight with the median tracking error "
+                 "per group")
     save_figure(fig, path, 110)
     return path
 
