@@ -368,6 +368,19 @@ def from_dict(d: dict, where: str = "configuration") -> Configuration:
     sections = _section_fields()
     unknown = set(d) - set(sections) - {"name", "source", "description", "base"}
     if unknown:
+        # a field written above every [section] line is a top-level key: say where it goes
+        homes = {k: [s for s, names in sections.items() if k in names] for k in sorted(unknown)}
+        placed = {k: h for k, h in homes.items() if h}
+        if placed:
+            one = len(placed) == 1
+            raise ValueError(
+                f"{where}: {', '.join(placed)}: "
+                + ("a field of a section, not a top-level key" if one else
+                   "fields of sections, not top-level keys") + "; put "
+                + "; ".join(f"{k} under [{'] or ['.join(h)}]" for k, h in placed.items())
+                + f" (a TOML key above the first [section] line is top-level: write "
+                f"[{next(iter(placed.values()))[0]}] on a line above "
+                + ("it)" if one else "them)"))
         raise ValueError(f"{where}: unknown section(s) {sorted(unknown)}; expected "
                          f"{', '.join(['name', 'source', 'description', 'base', *sections])}")
     for sec in sections:
