@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
 
 from moth import termination
@@ -102,6 +103,91 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
+class _SubParser(_Parser):
+    """A subcommand's parser: an argument it does not know is its error (``moth fly: error:
+    unrecognized arguments: ...``), not the top-level parser's."""
+
+    def parse_known_args(self, args=None, namespace=None):
+        namespace, extras = super().parse_known_args(args, namespace)
+        if extras:
+            self.error(f"unrecognized arguments: {' '.join(extras)}")
+        return namespace, extras
+
+
+class _Formatter(argparse.RawDescriptionHelpFormatter):
+    """Help text as written (the description's paragraphs kept), with an option's default
+    taken from the shipped configurations where the option names a configuration field
+    (:func:`configuration_default`)."""
+
+    def _get_help_string(self, action):
+        text = super()._get_help_string(action)
+        field = getattr(action, "config_field", None)
+        if field is not None and "%(config_default)s" in text:
+            text = text.replace("%(config_default)s", configuration_default(field))
+        return text
+
+
+def configuration_default(field: str) -> str:
+    """``default: the configuration's (5 in paper-2022, code-2020; 10 in code-2019, …)``: the
+    value of a dotted configuration field in each shipped configuration, for ``--help``."""
+    from moth.configuration import DEFAULT
+
+    values: dict = {}
+    shipped = _shipped_configurations()
+    for name in sorted(shipped, key=lambda n: (n != DEFAULT, n)):  # the default's value first
+        try:
+            values.setdefault(_field_text(shipped[name], field), []).append(name)
+        except KeyError:  # not a field of this version's configurations
+            return "default: the configuration's"
+    if len(values) == 1:
+        return f"default: the configuration's, {next(iter(values))} in every shipped one"
+    return "default: the configuration's: " + "; ".join(
+        f"{v} in {', '.join(names)}" for v, names in values.items())
+
+
+_SHIPPED: dict = {}
+
+
+def _shipped_configurations() -> dict:
+    """``{name: Configuration}`` of the shipped configurations, read once (at ``--help``)."""
+    if not _SHIPPED:
+        from moth.configuration import named_configurations
+
+        _SHIPPED.update({name: c for name, (c, _) in named_configurations().items()})
+    return _SHIPPED
+
+
+def _field_text(config, field: str) -> str:
+    section, name = field.split(".", 1)
+    if section == "box" and name == "preset":
+        return config.box.name
+    value = config.as_dict()[section][name]
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+#: reST in the command modules' docstrings: ``literal`` and :role:`target` (``~`` keeps the
+#: last part, as Sphinx shows it).
+_LITERAL = re.compile(r"``(.+?)``", re.DOTALL)
+_ROLE = re.compile(r":[a-z]+:`(~?)([^`<]+?)(?:\s*<[^>]*>)?`")
+
+
+def plain_text(text: str) -> str:
+    """A docstring as ``--help`` shows it: without reST markup. Options and ``moth`` commands
+    in double backticks read plain (``--out`` → --out), other literals in single quotes
+    (``trials.csv`` → 'trials.csv'); a role shows its target (:mod:`moth.animation` →
+    moth.animation, :func:`~moth.plots.flight_panels` → flight_panels).
+
+    >>> plain_text("Without ``--out``, ``flight.nc``; see :mod:`moth.animation`.")
+    "Without --out, 'flight.nc'; see moth.animation."
+    """
+    def literal(m):
+        inner = m.group(1)
+        return inner if inner.startswith(("-", "moth ", "moth\n")) or inner == "moth" else f"'{inner}'"
+
+    text = _ROLE.sub(lambda m: m.group(2).rsplit(".", 1)[-1] if m.group(1) else m.group(2), text)
+    return _LITERAL.sub(literal, text)
+
+
 def build_parser() -> argparse.ArgumentParser:
     from moth import __version__
 
@@ -113,12 +199,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"moth {__version__}")
     # the listing is the grouped epilog below, so argparse's own flat list is suppressed
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", help=argparse.SUPPRESS)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", help=argparse.SUPPRESS,
+                                parser_class=_SubParser)
     entries = []
     for name in COMMANDS:
         mod = importlib.import_module(name)
-        p = sub.add_parser(mod.NAME, prog=f"moth {mod.NAME}", description=mod.__doc__,
-                           formatter_class=argparse.RawDescriptionHelpFormatter)
+        p = sub.add_parser(mod.NAME, prog=f"moth {mod.NAME}",
+                           description=plain_text(mod.__doc__ or ""), formatter_class=_Formatter)
         mod.add_arguments(p)
         p.set_defaults(_run=mod.run)
         entries.append((mod.NAME, mod.HELP))

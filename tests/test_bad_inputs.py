@@ -65,6 +65,18 @@ CASES = {
         ("huge screen steps", ["--screen-steps", BIG], "controller.screen_steps: expected an integer in [0, 10000]"),
         ("negative force", ["--force=-1,100"], "box.F: expected bounds within [0, 1e+06] dyn"),
         ("huge torque", ["--tau-abdo=-1e308,1e308"], "box.tau_abdo: expected bounds within"),
+        ("unknown option", ["--bogus"], "unrecognized arguments: --bogus (see moth fly --help)"),
+        ("set unknown field", ["--set", "kapa=1"], "--set kapa: unknown configuration field 'kapa'"),
+        ("set without a value", ["--set", "kappa"], "--set kappa: expected FIELD=VALUE"),
+        ("set a bad value", ["--set", "kappa=-1"],
+         "--set kappa=-1: configuration: params.kappa: expected a non-negative value, got -1"),
+        ("set a bad word", ["--set", "goal.task=hovering"],
+         "goal.task: expected one of track, hover, got 'hovering'"),
+        ("set twice", ["--set", "kappa=1", "--set", "params.kappa=2"], "sets params.kappa already"),
+        ("set and its option", ["--samples", "40", "--set", "samples=50"],
+         "--set samples=50 and --samples 40 both set controller.samples; give one"),
+        ("bare field in a config", ["--config", "{bare_field}"],
+         "kappa: a field of a section, not a top-level key; put kappa under [params]"),
     ],
     "plot": [
         ("missing", [], "the following arguments are required: file"),
@@ -259,6 +271,11 @@ CASES = {
         ("out a FIFO", ["--out", "{fifo}"], "out: {fifo} is a FIFO (named pipe); expected a folder"),
         ("out a file", ["--out", "{text}"], "out: {text} is an existing file; expected a folder"),
         ("out under a file", ["--out", "{text}/study"], "out: {text}/study is under {text}, which is a file"),
+        ("set a group's field", ["--out", "{new}", "--set", "abdomen_scale=10"],
+         "--set abdomen_scale=10: the study's cell fa-regular sets params.abdomen_scale itself"),
+        ("set unknown field", ["--out", "{new}", "--set", "kapa=1"], "--set kapa: unknown configuration field"),
+        ("set a factor's field", ["--out", "{new}", "--design", "{design_ok}", "--set", "kappa=1"],
+         "--set kappa=1: the study's cell fa-regular+kappa=2300 sets params.kappa itself"),
     ],
     "paper2": [
         ("missing", [], "the following arguments are required: STUDY"),
@@ -398,7 +415,8 @@ def files(tmp_path_factory):
                        ("design_empty", "runs = 1\n[factors]\nkappa = []\n"),
                        ("design_type", "runs = 1\n[factors]\nkappa = ['soft']\n"),
                        ("design_key", "runs = 1\n[factor]\nkappa = [1.0]\n"),
-                       ("design_ok", "runs = 1\n[factors]\nkappa = [2300.0]\n")):
+                       ("design_ok", "runs = 1\n[factors]\nkappa = [2300.0]\n"),
+                       ("bare_field", 'base = "paper-2022"\nkappa = 1.0\n[goal]\ntask = "hover"\n')):
         (root / f"{name}.toml").write_text(text)
         f[name] = root / f"{name}.toml"
     (root / "corrupt_study").mkdir()
@@ -463,7 +481,7 @@ def test_bad_input_is_one_named_line_and_exit_2(command, argv, expected, files, 
     err = capsys.readouterr().err
     assert rc == 2, err
     assert "Traceback" not in err and err.count("\n") == 1, err
-    assert err.startswith((f"moth {command}: error: ", "moth: error: unrecognized arguments"))
+    assert err.startswith(f"moth {command}: error: ")  # the subcommand's, unknown options too
     assert expected.format(**files) in err
     assert not pathlib.Path(files["new"]).exists()  # refused before anything was written
 

@@ -12,10 +12,11 @@ went. A flight of fewer than 20 re-plans (0.1 s), or not a whole number of them,
 gets a warning.
 
 The set-up is a configuration (``--config``: ``paper-2022``, the default,
-``code-2019``, ``code-2020`` or a TOML file; ``moth configs`` lists them,
-docs/decisions.md §D16); ``--params``, ``--treatment``, ``--abdomen``, the
-controller options, ``--box`` and the per-bound box options override it, in
-that order.
+``code-2019``, ``code-2020``, ``hybrid-2022-2019`` or a TOML file; ``moth configs`` lists
+them, docs/configurations.md); ``--params``, ``--treatment``, ``--abdomen``, the
+controller options, ``--planner``, ``--set FIELD=VALUE`` (any field: ``--set
+kappa=46000 --set goal.task=hover``), ``--box`` and the per-bound box options override
+it. Two options that set the same field are refused.
 """
 
 from __future__ import annotations
@@ -76,8 +77,10 @@ def run(args) -> int:
         print(json.dumps(summary, sort_keys=True))
         print(f"moth fly: wrote {out}", file=sys.stderr)
     else:
+        from moth.plots import label_parts
+
         print(f"{summary['group']} seed {summary['seed']}: {summary['replans']} re-plans in "
-              f"{summary['wall_time_s']:.1f} s, configuration {config.name}, "
+              f"{summary['wall_time_s']:.1f} s, configuration {label_parts(config)[0]}, "
               f"box {config.control_box.describe()}")
         print(f"  tracking error    mean {summary['tracking_error_mean']:.4g}  "
               f"median {summary['tracking_error_median']:.4g} body lengths")

@@ -1,7 +1,9 @@
 """Fly a study: every cell × run of a design, one NetCDF result file per flight.
 
 Without ``--design`` the study is the paper's: the eight groups (or ``--groups``) of one
-configuration (``--config``, default ``paper-2022``, with the overrides of ``moth fly``).
+configuration (``--config``, default ``paper-2022``, with the overrides of ``moth fly``:
+``--set FIELD=VALUE`` for any field, ``--planner NAME``; a field the design's cells set
+themselves, such as the groups' treatment and abdomen, is refused).
 ``--design FILE.toml`` flies any design: a configuration, runs, duration and crossed
 ``[factors]`` over any configuration field and/or listed ``[[cells]]``
 (``moth.study.design``). Writes DIR/flights/<cell>/run-<NNN>.nc and DIR/manifest.json.
