@@ -38,6 +38,9 @@ nb_execution_mode = os.environ.get("MOTH_DOCS_EXECUTE", "force")
 nb_execution_timeout = 900
 nb_execution_raise_on_error = True
 nb_execution_show_tb = True
+# A Markdown output (the study report's tables, shown by display(Markdown(...))) is read as
+# MyST, which has tables; myst-nb's default, CommonMark, has none and showed their pipes.
+nb_render_markdown_format = "myst"
 
 # API reference: the members of each module's __all__, in that order; numpydoc sections.
 autodoc_default_options = {"members": True, "undoc-members": True, "member-order": "bysource"}
@@ -76,5 +79,9 @@ html_sidebars = {page: [] for page in (
     "index", "usage", "notebooks/walkthrough", "configurations", "model", "decisions", "engine",
     "engine-levers", "engine-gpu", "experiments", "study", "layout", "developing", "changelog",
     "citing")}
+# The study reports' tables have up to nine columns of numbers: the whole width is theirs (and
+# docs/_static/moth-report.css, added to those pages by docs/_ext/moth_docs.py, keeps each
+# number on one line).
+html_sidebars["results/*/report"] = []
 html_show_sourcelink = False
 html_last_updated_fmt = None

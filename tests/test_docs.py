@@ -220,3 +220,19 @@ def test_the_animation_on_the_home_page_and_in_the_readme_is_small():
     assert "](_static/flight.gif)" in (DOCS / "index.md").read_text()
     readme = (ROOT / "README.md").read_text().split("\n\n")
     assert readme[0].startswith("# ") and "](docs/_static/flight.gif)" in readme[2]
+
+
+def test_report_tables_keep_their_numbers_on_one_line_and_markdown_outputs_are_tables(ext):
+    import fnmatch
+
+    assert any(fnmatch.fnmatch("results/paper-2022-40x10s/report", p) for p in ext.REPORT_PAGES)
+    assert not any(fnmatch.fnmatch("experiments", p) for p in ext.REPORT_PAGES)
+    css = (DOCS / "_static" / "moth-report.css").read_text()
+    assert "white-space: nowrap" in css
+    for sheet in DOCS.glob("_static/*.css"):  # a "*/" inside a comment ends it early
+        rules = re.sub(r"/\*.*?\*/", "", sheet.read_text(), flags=re.DOTALL)
+        assert "*/" not in rules, sheet.name
+    conf = (DOCS / "conf.py").read_text()
+    # the notebook's display(Markdown(report)) has tables: CommonMark (the default) has none
+    assert 'nb_render_markdown_format = "myst"' in conf
+    assert 'html_sidebars["results/*/report"] = []' in conf

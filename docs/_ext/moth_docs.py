@@ -379,8 +379,21 @@ def bare_uris_as_text(doctree) -> int:
     return count
 
 
+#: Pages (fnmatch patterns of their names) that get ``_static/moth-report.css``: the study
+#: reports, whose tables of numbers must not wrap inside a number.
+REPORT_PAGES = ("results/*/report",)
+
+
+def _on_page_context(app, pagename, templatename, context, doctree) -> None:
+    import fnmatch
+
+    if any(fnmatch.fnmatch(pagename, pattern) for pattern in REPORT_PAGES):
+        app.add_css_file("moth-report.css")  # called here: for this page only
+
+
 def setup(app):
     app.connect("config-inited", lambda app, config: generate(pathlib.Path(app.srcdir)))
+    app.connect("html-page-context", _on_page_context)
     app.connect("source-read", _on_source_read)
     app.connect("doctree-read", lambda app, doctree: bare_uris_as_text(doctree))
     app.connect("autodoc-process-docstring", module_sections_as_rubrics)
