@@ -96,7 +96,7 @@ def test_the_validation_and_the_study_report_never_overwrite_each_other(tiny_gri
 
     study = tiny_grid.parent
     validation = (tiny_grid / "flights.csv").read_bytes()
-    write_report(study)
+    write_report(study, figures=False)
     assert (study / "flights.csv").read_bytes() != validation
     assert (tiny_grid / "flights.csv").read_bytes() == validation
     assert "Paper II" in (tiny_grid / "report.md").read_text()
