@@ -388,7 +388,7 @@ def _on_page_context(app, pagename, templatename, context, doctree) -> None:
     import fnmatch
 
     if any(fnmatch.fnmatch(pagename, pattern) for pattern in REPORT_PAGES):
-        app.add_css_file("moth-report.css")  # called here: for this page only
+        app.add_css_file("moth-report.css", priority=900)  # here: this page only; after moth.css
 
 
 def setup(app):
