@@ -172,8 +172,8 @@ _ROLE = re.compile(r":[a-z]+:`(~?)([^`<]+?)(?:\s*<[^>]*>)?`")
 
 
 def plain_text(text: str) -> str:
-    """A docstring as ``--help`` shows it: without reST markup. Options and ``moth`` commands
-    in double backticks read plain (``--out`` → --out), other literals in single quotes
+    """A docstring as ``--help`` shows it: without reST markup. Options, ``moth`` commands and
+    modules in double backticks read plain (``--out`` → --out), other literals in single quotes
     (``trials.csv`` → 'trials.csv'); a role shows its target (:mod:`moth.animation` →
     moth.animation, :func:`~moth.plots.flight_panels` → flight_panels).
 
@@ -182,7 +182,7 @@ def plain_text(text: str) -> str:
     """
     def literal(m):
         inner = m.group(1)
-        return inner if inner.startswith(("-", "moth ", "moth\n")) or inner == "moth" else f"'{inner}'"
+        return inner if inner.startswith(("-", "moth")) else f"'{inner}'"  # options, moth.x
 
     text = _ROLE.sub(lambda m: m.group(2).rsplit(".", 1)[-1] if m.group(1) else m.group(2), text)
     return _LITERAL.sub(literal, text)
