@@ -253,6 +253,9 @@ class Configuration:
             if section == "box" and field == "preset":
                 d["box"] = {"preset": value}
                 continue
+            if section == "controller" and field in ("planner", "planner_options"):
+                _set_planner(d["controller"], field, value, fields)
+                continue
             if section is None:
                 d[field] = value
             else:
@@ -260,6 +263,22 @@ class Configuration:
         if "name" not in fields:
             d["name"] = self.name if not fields else _derived_name(self.name)
         return from_dict(d)
+
+
+def _set_planner(controller: dict, field: str, value, fields: dict) -> None:
+    """Set ``controller.planner`` or ``controller.planner_options`` in a controller table: a new
+    planner starts from its own defaults unless options are given with it; a partial options
+    table merges into the current planner's options."""
+    given = {resolve_field(k)[1] for k in fields}
+    if field == "planner":
+        if value != controller.get("planner", "random-sampling") and "planner_options" not in given:
+            controller["planner_options"] = {}
+        controller["planner"] = value
+        return
+    if isinstance(value, dict) and "planner" not in given:
+        controller["planner_options"] = {**dict(controller.get("planner_options", {})), **value}
+    else:
+        controller["planner_options"] = value
 
 
 def _derived_name(name: str) -> str:
@@ -491,6 +510,13 @@ def _from_file(path, seen=()) -> Configuration:
         if isinstance(table, dict) and isinstance(merged.get(sec), dict):
             if sec == "box" and "preset" in table:
                 merged[sec] = {}
+            if sec == "controller" and "planner" in table and "planner_options" not in table \
+                    and table["planner"] != merged[sec].get("planner"):
+                merged[sec]["planner_options"] = {}
+            if sec == "controller" and isinstance(table.get("planner_options"), dict) \
+                    and table.get("planner", merged[sec].get("planner")) == merged[sec].get("planner"):
+                table = {**table, "planner_options": {**merged[sec].get("planner_options", {}),
+                                                      **table["planner_options"]}}
             merged[sec].update(table)
         else:
             merged[sec] = table

@@ -36,6 +36,9 @@ import pathlib
 import numpy as np
 
 from moth import __version__, metric_table, metrics
+from moth.configuration import Configuration, Initial, from_dict
+from moth.controller.boxes import control_box
+from moth.controller.settings import Settings
 from moth.dynamics import CONTROL_UNITS, STATE_UNITS
 from moth.generated import CONTROL_NAMES, SOURCE_HASH, STATE_NAMES
 from moth.io import ResultFileError, atomic_write
@@ -61,6 +64,9 @@ _PER_REPLAN = {
     "loss": ("1", "loss of eq. 3 of the chosen control"),
     "diverged": ("1", "samples of the re-plan that diverged"),
     "refined": ("1", "samples integrated at the accurate setting in the re-plan"),
+    "planner_loss": ("1", ("the planner's own estimate of the loss of eq. 3 of the chosen "
+                           "control (equal to loss for the certified random sampling)")),
+    "rollouts": ("1", "horizon rollouts the planner spent in the re-plan"),
     **{m.name: (m.units, m.definition) for m in metric_table.REPLAN_METRICS},
 }
 _RECREATE = ("re-create it with `moth fly` (the same --treatment, --abdomen, --seed and options) "
@@ -80,7 +86,10 @@ class Flight:
     predicted : (n, 8) — each re-plan's predicted state at the horizon's end.
     goal : (n, 8) — the goal at the horizon's end (φ entries NaN: not a goal).
     loss : (n,) — loss of the chosen control.
-    diverged : (n,) int — samples of the re-plan that diverged.
+    diverged : (n,) int — samples (rollouts) of the re-plan that diverged: for the random
+        sampling, those not finite at the accurate setting (a sample a cheap tier cannot
+        integrate is always integrated accurately); for a heuristic planner, its rollouts
+        that were not finite.
     refined : (n,) int — samples of the re-plan integrated at the accurate setting.
     tracking_error, work, cost_of_transport : (n,) — metrics per interval
         (1, erg, 1).
@@ -88,7 +97,11 @@ class Flight:
     settings : dict — duration and the controller's settings, flat (as files record them).
     seed : int; wall_time : s; complete : bool.
     config : moth.configuration.Configuration — everything that decided the flight.
-    planner : str — the planner's name (:data:`moth.controller.planner.PLANNERS`).
+    planner_loss : (n,) — the planner's own estimate of the loss of its chosen control
+        (``loss`` is the accurate one; the two are equal for the certified random sampling).
+        Files without it: ``loss``.
+    rollouts : (n,) int — horizon rollouts the planner spent per re-plan. Files without it:
+        the samples per re-plan.
     """
 
     times: np.ndarray
@@ -108,11 +121,23 @@ class Flight:
     wall_time: float = 0.0
     complete: bool = True
     config: object = None
-    planner: str = "random-sampling"
+    planner_loss: np.ndarray = None
+    rollouts: np.ndarray = None
 
     def __post_init__(self):
         if self.config is None:
             self.config = recorded_configuration(self.params, self.settings, self.states)
+        if self.planner_loss is None:
+            self.planner_loss = np.array(self.loss, dtype=np.float64, copy=True)
+        if self.rollouts is None:
+            self.rollouts = np.full(len(self.loss), int(self.settings.get("samples", 0)),
+                                    dtype=np.int64)
+
+    @property
+    def planner(self) -> str:
+        """The planner's name (``config.controller.planner``;
+        :data:`moth.controller.planners.PLANNERS`)."""
+        return self.config.controller.planner
 
     def summary(self) -> dict:
         """Every per-flight metric, the refined samples, the wall time.
@@ -154,8 +179,6 @@ class Flight:
     @property
     def box(self):
         """The control box the flight was flown with (:class:`moth.controller.boxes.ControlBox`)."""
-        from moth.controller.boxes import control_box
-
         return control_box(self.settings["box"])
 
     def to_xarray(self):
@@ -290,12 +313,6 @@ def recorded_configuration(params: Params, settings: dict, states=None):
     settings, its goal the one every such flight had (eq. 2, θ = π/2, A₁ = 5 cm), its initial
     velocities and position the first recorded state.
     """
-    import dataclasses as dc
-
-    from moth.configuration import Configuration, Initial
-    from moth.controller.boxes import control_box
-    from moth.controller.settings import Settings
-
     s, d = settings, Settings()
     tiers = {k: (0 if int(s.get(k, -1)) < 0 else int(s[k])) for k in ("screen_steps", "mid_steps")}
     controller = Settings(samples=int(s.get("samples", d.samples)),
@@ -309,7 +326,7 @@ def recorded_configuration(params: Params, settings: dict, states=None):
                                                           (6, "thetad"), (7, "phid"))})
     box = control_box(s["box"]) if "box" in s else control_box(None)
     return Configuration(name="recorded", source="rebuilt from a result file's parameters and "
-                         "settings", params=dc.replace(params), initial=initial, box=box,
+                         "settings", params=dataclasses.replace(params), initial=initial, box=box,
                          controller=controller)
 
 
@@ -317,8 +334,6 @@ def _config_from_attrs(attrs, params, settings, states):
     text = attrs.get("configuration_json")
     if text is None:
         return recorded_configuration(params, settings, states)
-    from moth.configuration import from_dict
-
     return from_dict(json.loads(text), "configuration_json")
 
 
@@ -346,7 +361,8 @@ def from_xarray(ds) -> Flight:
         seed=int(attrs["seed"]), wall_time=float(attrs["wall_time_s"]),
         complete=_flag("complete", attrs["complete"]),
         config=_config_from_attrs(attrs, params, settings, states),
-        planner=str(attrs.get("planner", "random-sampling")))
+        planner_loss=ds["planner_loss"].values if "planner_loss" in ds else None,
+        rollouts=ds["rollouts"].values if "rollouts" in ds else None)
 
 
 def _from_format1(ds) -> Flight:

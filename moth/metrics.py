@@ -25,6 +25,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from moth.controller.goal import goal_state
+
 __all__ = ["COST_OF_TRANSPORT_DEFINITION", "TRACKING_ERROR_DEFINITIONS", "cost_of_transport",
            "summary", "tracking_error", "tracking_error_by", "tracking_error_executed", "work"]
 
@@ -82,8 +84,6 @@ def tracking_error_executed(times, states, body_length: float, goal=None) -> np.
     ndarray, shape (m,)
         √((x(t) − x_goal(t))² + (y(t) − y_goal(t))²) / body length, dimensionless.
     """
-    from moth.controller.goal import goal_state
-
     if goal is None:
         goal = goal_state(np.asarray(times, float))
     return tracking_error(np.asarray(states), goal, body_length)

@@ -138,6 +138,9 @@ class Params:
     I2_override: float | None = None
     L3_override: float | None = None
 
+    def __post_init__(self):
+        _validated(self)
+
     # -- derived -------------------------------------------------------------
     @property
     def m1(self) -> float:
@@ -287,20 +290,23 @@ def read_overrides(path) -> dict:
         raise ValueError(f"parameter file {path}: not valid TOML ({exc})") from None
 
 
-def params(treatment: str = "fa", abdomen: str = "regular", toml: str | pathlib.Path | None = None,
-           **overrides) -> Params:
+def params(treatment: str | None = None, abdomen: str | None = None,
+           toml: str | pathlib.Path | None = None, **overrides) -> Params:
     """The parameter object that every function of :mod:`moth` takes.
 
     Parameters
     ----------
-    treatment : {"fa", "fs", "ua", "us"}
+    treatment : {"fa", "fs", "ua", "us"}, optional
         Fully actuated, fully actuated with the force shifted, underactuated
-        (τ_wing = 0), underactuated with the force shifted (Fig. 1).
-    abdomen : {"regular", "reduced"}
+        (τ_wing = 0), underactuated with the force shifted (Fig. 1). Default: the file's,
+        else ``"fa"``.
+    abdomen : {"regular", "reduced"}, optional
         Regular abdomen (Table A2) or the reduced one (density × 0.1, ≈ −90 % mass).
+        Default: the file's, else ``"regular"``.
     toml : path, optional
         A TOML file whose top-level keys are overrides (and optionally
-        ``treatment`` and ``abdomen``); keyword overrides win over the file.
+        ``treatment`` and ``abdomen``); keywords, ``treatment`` and ``abdomen`` included,
+        win over the file.
     **overrides
         Any field of :class:`Params` or a derived value (``m1``, ``m2``, ``I1``,
         ``I2``, ``L3``) to set directly.
@@ -318,8 +324,12 @@ def params(treatment: str = "fa", abdomen: str = "regular", toml: str | pathlib.
     file_values: dict = {}
     if toml is not None:
         file_values = read_overrides(toml)
-        treatment = file_values.pop("treatment", treatment)
-        abdomen = file_values.pop("abdomen", abdomen)
+        treatment = file_values.pop("treatment", "fa") if treatment is None else treatment
+        abdomen = file_values.pop("abdomen", "regular") if abdomen is None else abdomen
+        file_values.pop("treatment", None)
+        file_values.pop("abdomen", None)
+    treatment = "fa" if treatment is None else treatment
+    abdomen = "regular" if abdomen is None else abdomen
     merged = {**file_values, **overrides}
     if abdomen in ABDOMENS and "abdomen_scale" not in merged:
         merged["abdomen_scale"] = ABDOMENS[abdomen]

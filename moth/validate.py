@@ -34,7 +34,6 @@ __all__ = [
     "available_memory",
     "choice",
     "count",
-    "dynamics",
     "flight_arguments",
     "input_path",
     "integer",
@@ -240,8 +239,7 @@ BYTES_PER_REPLAN = 1024
 HORIZON_MAX = 1.0
 
 
-def flight_arguments(params, duration, samples, horizon, execute, seed_value, weight_values,
-                     screen_steps, y0=None, known_weights=()) -> None:
+def flight_arguments(params, duration, controller, seed_value, y0=None) -> None:
     """Check the arguments of :func:`moth.controller.tracker.fly` before anything is allocated.
 
     Parameters
@@ -249,44 +247,29 @@ def flight_arguments(params, duration, samples, horizon, execute, seed_value, we
     params : moth.model.Params
     duration : float
         Flight time [s], > 0; at least one re-plan: ``execute × horizon ≤ duration``.
-    samples : int
-        Controls per re-plan, ≥ 1, within the memory available.
-    horizon : float
-        Rollout horizon [s], in (0, :data:`HORIZON_MAX`].
-    execute : float
-        Fraction of the horizon executed, in (0, 1].
+    controller : moth.controller.settings.Settings
+        The controller's settings (validated when made); here the memory its samples and
+        re-plans need is checked.
     seed_value : int
         In [0, 2^64).
-    weight_values : dict or None
-        Loss weights, each finite and ≥ 0, named in ``known_weights``.
-    screen_steps : int or None
-        Screening steps per horizon, ≥ 1.
     y0 : array (8,), optional
         Initial state, finite; default at rest with θ₀, φ₀ of ``params``.
-    known_weights : collection of str
-        The loss-weight names (:data:`moth.controller.settings.WEIGHTS`).
 
     Raises
     ------
     ValueError
-        Naming the argument and the expected form; parameters that make the
-        dynamics non-finite at the initial state are named (:func:`dynamics`).
+        Naming the argument and the expected form. Whether the dynamics are finite at the
+        initial state is the tracker's check (:func:`moth.controller.tracker.check_dynamics`).
     """
     from moth.model import Params
 
     if not isinstance(params, Params):
         raise ValueError("params: expected a moth.model.Params from moth.model.params()")
     duration = number("duration", duration, low=0, low_open=True, unit="seconds")
-    samples = integer("samples", samples, low=1)
-    horizon = number("horizon", horizon, low=0, high=HORIZON_MAX, low_open=True, unit="seconds")
-    execute = number("execute", execute, low=0, high=1, low_open=True)
     seed("seed", seed_value)
-    if weight_values is not None:
-        weights("weights", weight_values, known_weights)
-    if screen_steps is not None:
-        integer("screen_steps", screen_steps, low=1)
-    if execute * horizon > duration * (1 + 1e-9):
-        raise ValueError(f"horizon: execute × horizon = {execute * horizon:g} s is longer than the "
+    s = controller
+    if s.interval > duration * (1 + 1e-9):
+        raise ValueError(f"horizon: execute × horizon = {s.interval:g} s is longer than the "
                          f"duration {duration:g} s; expected at least one re-plan")
     if y0 is None:
         y0 = np.array([0.0, 0.0, params.theta0, params.phi0, 0.0, 0.0, 0.0, 0.0])
@@ -296,69 +279,9 @@ def flight_arguments(params, duration, samples, horizon, execute, seed_value, we
         y = None
     if y is None or y.shape != (8,) or not np.isfinite(y).all():
         raise ValueError(f"y0: expected 8 finite numbers, got {y0!r}")
-    replans = math.ceil(duration / (execute * horizon) - 1e-9)
-    memory("samples" if samples * BYTES_PER_SAMPLE > replans * BYTES_PER_REPLAN else "duration",
-           samples * BYTES_PER_SAMPLE + replans * BYTES_PER_REPLAN,
-           f"a flight of {_count_text(replans)} re-plans × {_count_text(samples)} samples")
-    dynamics(params, y, 20e-6)  # one short step
+    replans = s.replans(duration)
+    memory("samples" if s.samples * BYTES_PER_SAMPLE > replans * BYTES_PER_REPLAN else "duration",
+           s.samples * BYTES_PER_SAMPLE + replans * BYTES_PER_REPLAN,
+           f"a flight of {_count_text(replans)} re-plans × {_count_text(s.samples)} samples")
 
 
-def dynamics(params, y0, step: float) -> None:
-    """Refuse parameters that make the dynamics non-finite at the initial state.
-
-    The right-hand side and the Jacobian at ``y0`` and one integration step of
-    ``step`` seconds are evaluated with zero controls (the controls are the
-    controller's business: a sample that diverges is discarded). If any is not
-    finite, each parameter that differs from the
-    default of its treatment and abdomen is reset in turn; the message names
-    those whose reset makes the dynamics finite (or all that differ).
-
-    Parameters
-    ----------
-    params : moth.model.Params
-    y0 : array (8,)
-        Initial state [cm, rad, cm/s, rad/s].
-    step : float
-        One step of the accurate setting [s].
-
-    Raises
-    ------
-    ValueError
-        ``"parameters: the dynamics are not finite at the initial state with kappa = 1e+100;
-        expected ..."``.
-    """
-    import dataclasses
-
-    from moth.model import Params
-
-    y = np.asarray(y0, dtype=float)
-    u = np.zeros((1, 4))
-    if finite_dynamics(params, y, u, step):
-        return
-    base = dataclasses.replace(Params(treatment=params.treatment, abdomen=params.abdomen),
-                               abdomen_scale=params.abdomen_scale)
-    changed = [f.name for f in dataclasses.fields(Params)
-               if getattr(params, f.name) != getattr(base, f.name)]
-    culprits = [n for n in changed
-                if finite_dynamics(dataclasses.replace(params, **{n: getattr(base, n)}), y, u, step)]
-    named = culprits or changed
-    if not named:
-        raise ValueError("y0: the dynamics are not finite at this initial state; expected a "
-                         "state where the model's right-hand side is finite")
-    values = ", ".join(f"{n.removesuffix('_override')} = {getattr(params, n)!r}" for n in named)
-    raise ValueError(f"parameters: the dynamics are not finite at the initial state with {values}; "
-                     "expected values of physical size (Table A2)")
-
-
-def finite_dynamics(params, y, u, step: float) -> bool:
-    """Whether rhs, Jacobian and one integration step are finite for every control in ``u``."""
-    from moth.dynamics import jacobian, rhs
-    from moth.engine.integrate import rollout
-
-    try:
-        with np.errstate(all="ignore"):
-            if not (np.isfinite(rhs(y, u, params)).all() and np.isfinite(jacobian(y, u, params)).all()):
-                return False
-            return bool(np.isfinite(rollout(y, u, step, params, steps=1)).all())
-    except (ArithmeticError, SystemError, ValueError):  # the compiled batch raises on 0/0 pivots
-        return False

@@ -15,6 +15,9 @@ Rows:
   costliest group under ``hybrid-2022-2019`` (the paper's model with the authors-code
   box; target ≤ 8 s; the costliest is found from short flights of all eight groups),
   each with its configuration's selection tiers — skip both with --quick;
+- a row per planner (``cem``, ``mppi``): its paper-scale fa-regular flight and the ratio to
+  random sampling's flown just before it in the same run (target: cem ≤ 3×) — skipped
+  with --quick;
 - a sweep row: flights per hour at paper scale with 1 and 2 workers and on a
   Dask LocalCluster of 2 processes, extrapolated per re-plan from short flights
   of all eight groups (worker start-up left out) — skip with --quick;
@@ -68,7 +71,7 @@ def _warm(_):
 
 
 def _hard(box, n, rng):
-    from moth.controller.planner import draw_controls
+    from moth.controller.random_sampling import draw_controls
 
     u = draw_controls(rng, n, box, True)
     lo, hi = box.tau_abdo
@@ -184,8 +187,9 @@ def main(argv=None) -> int:
 
     from moth.configuration import configuration
     from moth.controller.boxes import ControlBox
-    from moth.controller.planner import draw_controls, weight_vector
+    from moth.controller.random_sampling import draw_controls
     from moth.controller.selection import ladder, loss_bounds, select
+    from moth.controller.task import weight_vector
     from moth.controller.tracker import fly
     from moth.engine import integrate
     from moth.engine.reference import reference_rollout, scaled_error
@@ -253,9 +257,31 @@ def main(argv=None) -> int:
                      f"{authors_flight / wall:.0f}× the authors' method; accurate per re-plan "
                      f"median {s['refined_median']:.0f}, max {s['refined_max']}")))
 
+    def planner_rows():
+        """A paper-scale fa-regular flight per planner, each against random sampling's flown
+        just before it (ratios within this run; the target: cem ≤ 3×)."""
+        from moth.controller.planners import PLANNERS
+
+        base = configuration("paper-2022")
+        for name in sorted(PLANNERS):
+            fly(base.replace(samples=100, planner=name), duration=0.01, seed=1)  # warm
+        for name in sorted(set(PLANNERS) - {"random-sampling"}):
+            walls = {}
+            for who in ("random-sampling", name):
+                t0 = time.perf_counter()
+                f = fly(base.replace(planner=who), duration=10.0, seed=0)
+                walls[who] = time.perf_counter() - t0
+            ratio = walls[name] / walls["random-sampling"]
+            target = " (target ≤ 3×)" if name == "cem" else ""
+            rows.append((f"planner {name}: paper-scale fa-regular flight (10 s, 2500 rollouts)",
+                         "", "", (f"{walls[name]:.1f} s wall, {ratio:.2f}× random sampling's "
+                                  f"{walls['random-sampling']:.1f} s in this run{target}; "
+                                  f"rollouts per re-plan max {int(f.rollouts.max())}")))
+
     if not args.quick:
         flight_row("paper-scale flight, fa-regular, paper-2022 (paper-text box; 10 s, 2500)",
                    "paper-2022", "fa", "regular", 2.5)
+        planner_rows()
         cost = {}
         for g in GROUPS:
             t, a = g.split("-")
@@ -289,9 +315,10 @@ def main(argv=None) -> int:
     # -- the certificate at states of real flights ---------------------------------------
     # The paper's hardest groups under both boxes, and regimes of the other configurations
     # (code-2019, the Paper II grid's extremes; moth.controller.safety.MEASURED).
-    from moth.controller.planner import RandomSampling
+    from moth.controller.random_sampling import RandomSampling
     from moth.controller.safety import MEASURED, stiffness_class
-    from moth.controller.selection import weighted_loss
+    from moth.controller.selection import tiers_for
+    from moth.controller.task import weighted_loss
 
     cases = [(f"{g} {box}", configuration("paper-2022", treatment=g.split("-")[0],
                                           abdomen=g.split("-")[1], box=box))
@@ -308,12 +335,12 @@ def main(argv=None) -> int:
     for label, config in cases:
         model, s = config.model, config.controller
         w = weight_vector(s.weight_dict)
-        tiers = s.tiers_for(model)
+        tiers = tiers_for(s, model)
         classes.add(stiffness_class(model).name)
         f = fly(config.replace(samples=500), duration=0.1, seed=11)
         goals = config.goal.state(config.goal.times(len(f.loss) + 1, s.horizon, s.interval))
         for j, k in enumerate((5, 15)):
-            uk = RandomSampling(config, seed=99 + j).propose(k, f.states[k])
+            uk = RandomSampling(config, seed=99 + j).candidates(k)
             exact = integrate.rollout(f.states[k], uk, s.horizon, model)
             la = weighted_loss(exact, goals[k], w)
             sel = select(f.states[k], uk, goals[k], model, s.horizon, s.execute, w,

@@ -34,7 +34,7 @@ def derivation_checks(out: pathlib.Path) -> list[str]:
     """Provenance of generated/ and an energy-balance check at random states."""
     from moth import dynamics, generated
     from moth.controller.boxes import ControlBox
-    from moth.controller.planner import draw_controls
+    from moth.controller.random_sampling import draw_controls
     from moth.model import params
 
     p = params()

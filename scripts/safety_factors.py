@@ -36,7 +36,7 @@ NAMES = ("x", "y", "θ", "φ", "ẋ", "ẏ", "θ̇", "φ̇")
 
 def measure(label, config, steps, states, samples):
     """{"rate": fast rate, "worst": {steps: [8 ratios]}} of one regime."""
-    from moth.controller.planner import RandomSampling
+    from moth.controller.random_sampling import RandomSampling
     from moth.controller.safety import fast_rate
     from moth.controller.tracker import fly
     from moth.engine.integrate import rollout
@@ -46,7 +46,7 @@ def measure(label, config, steps, states, samples):
     idx = np.linspace(2, len(f.loss), states).astype(int)
     worst = {s: np.zeros(8) for s in steps}
     for j, k in enumerate(idx):
-        u = RandomSampling(config.replace(samples=samples), seed=23 + j).propose(j, f.states[k])
+        u = RandomSampling(config.replace(samples=samples), seed=23 + j).candidates(j)
         acc = rollout(f.states[k], u, horizon, model, full=True)
         for s in steps:
             r = rollout(f.states[k], u, horizon, model, steps=s, jac_every=min(10, s), full=True)
@@ -96,8 +96,8 @@ def main(argv=None) -> int:
     steps = [int(s) for s in args.steps.split(",")]
 
     from moth.configuration import configuration
-    from moth.controller.planner import weight_vector
     from moth.controller.safety import MEASURED
+    from moth.controller.task import weight_vector
 
     comp = np.flatnonzero(weight_vector() > 0)
     if args.source:

@@ -16,9 +16,10 @@ import numpy as np
 import pytest
 
 from moth.configuration import configuration
-from moth.controller.planner import RandomSampling, weight_vector
+from moth.controller.random_sampling import RandomSampling
 from moth.controller.safety import MEASURED, stiffness_class
-from moth.controller.selection import loss_bounds, select, weighted_loss
+from moth.controller.selection import loss_bounds, select, tiers_for
+from moth.controller.task import weight_vector, weighted_loss
 from moth.controller.tracker import fly
 from moth.engine.integrate import rollout
 
@@ -53,11 +54,11 @@ def test_certified_winner_and_intervals(regime):
     model, s = config.model, config.controller
     w = weight_vector(s.weight_dict)
     for j, (y, g) in enumerate(_states(config)):
-        u = RandomSampling(config, seed=17 + j).propose(j, y)
+        u = RandomSampling(config, seed=17 + j).candidates(j)
         exact = rollout(y, u, s.horizon, model, fractions=(s.execute,), full=True)
         la = weighted_loss(exact.end, g, w)
         la[~exact.ok] = np.inf
-        tiers = s.tiers_for(model)
+        tiers = tiers_for(s, model)
         sel = select(y, u, g, model, s.horizon, s.execute, w, tiers=tiers, tol=s.tol)
         assert sel.index == int(np.argmin(la)), (regime, stiffness_class(model), j, sel.index,
                                                  int(np.argmin(la)), sel.tiers)

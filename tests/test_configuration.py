@@ -133,3 +133,28 @@ def test_paper_groups_keep_their_seeds_in_any_design():
     old = np.random.SeedSequence(0, spawn_key=(7, 3)).generate_state(1, np.uint64)[0]
     assert flight_seed(0, "us-reduced", 3) == int(old)  # GROUPS.index("us-reduced") == 7
     assert dataclasses.replace(d.cell("us-reduced").config, name="x").params.treatment == "us"
+
+
+def test_a_configuration_built_directly_is_validated():
+    """Configuration, Params, ControlBox and Settings check themselves when made, so a
+    configuration built from the dataclasses is as valid as one from configuration()."""
+    import dataclasses
+
+    from moth.configuration import Configuration
+    from moth.controller.boxes import ControlBox
+    from moth.controller.settings import Settings
+    from moth.model import Params
+
+    with pytest.raises(ValueError, match="kappa"):
+        Configuration(params=Params(kappa=-1.0))
+    with pytest.raises(ValueError, match="box.tau_wing: expected a symmetric range"):
+        Configuration(box=ControlBox(tau_wing=(-1e5, 2e5)))
+    with pytest.raises(ValueError, match="box.F: empty range"):
+        ControlBox(F=(2.0, 1.0))
+    with pytest.raises(ValueError, match="controller.samples"):
+        Settings(samples=0)
+    with pytest.raises(ValueError, match="configuration.box: expected a ControlBox"):
+        Configuration(box={"F": (0.0, 1.0)})
+    c = Configuration()
+    with pytest.raises(ValueError, match="kappa"):
+        dataclasses.replace(c.params, kappa=float("nan"))

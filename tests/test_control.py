@@ -8,7 +8,8 @@ from flying import flown
 
 from moth.controller.boxes import ControlBox
 from moth.controller.goal import goal_state
-from moth.controller.planner import draw_controls, loss
+from moth.controller.random_sampling import draw_controls
+from moth.controller.task import loss
 from moth.controller.tracker import FlightError
 from moth.engine.integrate import set_threads
 from moth.model import params
@@ -73,31 +74,36 @@ def test_winner_is_the_best_of_all_samples_without_screening():
     np.testing.assert_array_equal(f.controls[0], u[np.argmin(losses)])
 
 
-def test_screening_divergence_is_recorded_per_replan():
-    """Samples non-finite at the screening tier are counted in Flight.diverged: code-2019's
-    reduced abdomen, its ±1e6 box and a 5-step first tier, where about a third of the
-    samples from rest are not finite."""
+@pytest.mark.parametrize("screen_steps", [5, 0])
+def test_diverged_counts_the_samples_that_diverge_with_or_without_screening(screen_steps):
+    """Flight.diverged counts the samples whose accurate integration diverges (not those a
+    cheap tier merely failed to integrate), whether the selection screens or integrates every
+    sample accurately: the strongest box the physical ranges allow, where some of the 40
+    samples from rest diverge and some do not, checked against all 40 integrated accurately."""
     from moth.configuration import configuration
-    from moth.controller.planner import RandomSampling
+    from moth.controller.random_sampling import RandomSampling
     from moth.controller.tracker import fly
     from moth.engine.integrate import rollout
 
-    cfg = configuration("code-2019", treatment="fa", abdomen="reduced", samples=60,
-                        screen_steps=5)
-    u = RandomSampling(cfg, 0).propose(0, cfg.initial_state)
-    cheap = rollout(cfg.initial_state, u, cfg.controller.horizon, cfg.model, steps=5,
-                    jac_every=5, full=True)
+    cfg = configuration("paper-2022", samples=40, screen_steps=screen_steps,
+                        box={"F": (0.0, 1e6), "tau_abdo": (-1e8, 1e8), "tau_wing": (-1e8, 1e8)})
+    u = RandomSampling(cfg, 0).candidates(0)
+    exact = rollout(cfg.initial_state, u, cfg.controller.horizon, cfg.model, full=True)
+    bad = int(np.count_nonzero(~exact.ok))
+    assert 0 < bad < 40
     f = fly(cfg, duration=cfg.controller.interval, seed=0)
-    assert len(f.loss) == 1 and f.diverged[0] == np.count_nonzero(~cheap.ok) > 0
+    assert f.diverged[0] == bad
 
 
 def test_all_samples_diverging_raises_with_the_flight_so_far():
-    # the strongest box the physical ranges allow (moth.controller.boxes.BOUND_RANGES), all one-signed
-    box = ControlBox(F=(9e5, 1e6), tau_abdo=(9e7, 1e8), tau_wing=(9e7, 1e8))
-    with pytest.raises(FlightError, match="diverged") as info:
+    # the strongest box the physical ranges allow (moth.controller.boxes.BOUND_RANGES): the
+    # flight spins up until, at re-plan 2, all 10 samples diverge
+    box = ControlBox(F=(9e5, 1e6), tau_abdo=(-1e8, 1e8), tau_wing=(-1e8, 1e8))
+    with pytest.raises(FlightError, match="re-plan 2 .*all 10 samples diverged") as info:
         flown(params("fa"), duration=0.02, samples=10, seed=0, box=box)
     flight = info.value.flight
-    assert flight.complete is False and len(flight.loss) == 0 and flight.states.shape == (1, 8)
+    assert flight.complete is False and len(flight.loss) == 2 and flight.states.shape == (3, 8)
+    assert np.all(np.isfinite(flight.states))
 
 
 @pytest.mark.parametrize("kw, match", [
@@ -106,8 +112,9 @@ def test_all_samples_diverging_raises_with_the_flight_so_far():
     ({"horizon": -0.02}, "horizon"),
     ({"execute": 0.0}, "execute"),
     ({"execute": 1.5}, "execute"),
-    ({"box": ControlBox(F=(1.0, 1.0))}, r"box\.F: empty range"),
-    ({"box": ControlBox(tau_abdo=(5.0, -5.0))}, r"box\.tau_abdo: empty range"),
+    ({"box": {"F": (1.0, 1.0)}}, r"box\.F: empty range"),
+    ({"box": {"tau_abdo": (5.0, -5.0)}}, r"box\.tau_abdo: empty range"),
+    ({"box": {"tau_abdo": (0.0, 1e5)}}, r"box\.tau_abdo: expected a symmetric range"),
     ({"weights": {"z": 1.0}}, "weights"),
     ({"duration": -1.0}, "duration"),
     ({"screen_steps": -1}, "screen_steps"),

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from moth.controller.boxes import ControlBox
-from moth.controller.planner import draw_controls
+from moth.controller.random_sampling import draw_controls
 from moth.controller.selection import ladder
 from moth.engine.integrate import ACCURATE_TOL, rollout, set_threads
 from moth.engine.reference import reference_rollout, scaled_error

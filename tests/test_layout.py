@@ -80,6 +80,52 @@ def test_imports_go_one_way():
                 raise AssertionError(f"{name} imports {dep}: go through moth.dynamics")
 
 
+#: The value types of the controller: they sit in the core, below the engine (docs/layout.md).
+VALUE_TYPES = ("moth.controller", "moth.controller.boxes", "moth.controller.goal",
+               "moth.controller.settings", "moth.controller.planner_options",
+               "moth.controller.task")
+LAYERS = ("the core", "the engine", "the controller", "the analyses", "the commands")
+
+
+def layer(name: str) -> int:
+    """The layer of a module (docs/layout.md): 0 the core (the top-level modules and the
+    controller's value types), 1 the engine, 2 the controller, 3 the analyses (moth.modal,
+    moth.study, moth.experiment, moth.plots, moth.animation), 4 the commands and the cli."""
+    if name.startswith("moth.commands") or name == "moth.cli":
+        return 4
+    if name.startswith(("moth.modal", "moth.study", "moth.experiment")) or name in (
+            "moth.plots", "moth.animation"):
+        return 3
+    if name in VALUE_TYPES:
+        return 0
+    if name.startswith("moth.controller"):
+        return 2
+    if name.startswith("moth.engine"):
+        return 1
+    return 0
+
+
+def test_no_module_imports_a_layer_above_its_own():
+    """The core (the configuration and the controller's value types included) ← the engine ←
+    the controller ← the analyses ← the commands, function-level imports included: building
+    a configuration needs neither numba nor the engine."""
+    bad = [f"{name} ({LAYERS[layer(name)]}) imports {dep} ({LAYERS[layer(dep)]})"
+           for name, deps in _graph().items() for dep in sorted(deps) if layer(dep) > layer(name)]
+    assert not bad, bad
+
+
+def test_a_configuration_is_built_without_numba():
+    import subprocess
+    import sys
+
+    code = ("import sys; from moth.configuration import configuration; "
+            "configuration('code-2020', planner='cem'); "
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in ('numba', 'llvmlite') "
+            "or m.startswith(('moth.engine', 'moth.controller.selection'))))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]", out.stdout
+
+
 def test_commands_hold_no_analysis():
     """A command module defines only add_arguments and run (plus NAME, HELP); any other
     function is analysis that belongs in the library. The one exception is

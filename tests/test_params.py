@@ -128,3 +128,22 @@ def test_wrong_shapes_raise(fn, args, name, n):
     """Wrong last-axis lengths raise ValueError naming the argument and the expected shape."""
     with pytest.raises(ValueError, match=rf"{name}\b.*\(\.\.\., {n}\)"):
         getattr(dynamics, fn)(*args, params())
+
+
+def test_params_built_directly_are_validated():
+    """A Params made with the dataclass itself is checked as params() checks it."""
+    from moth.model import Params
+
+    with pytest.raises(ValueError, match="kappa: expected a non-negative value"):
+        Params(kappa=-1.0)
+    with pytest.raises(ValueError, match="treatment: expected one of"):
+        Params(treatment="xx")
+
+
+def test_a_keyword_treatment_beats_the_files(tmp_path):
+    f = tmp_path / "p.toml"
+    f.write_text('treatment = "us"\nabdomen = "reduced"\nkappa = 2300.0\n')
+    p = params("fa", toml=f)
+    assert (p.treatment, p.abdomen, p.kappa) == ("fa", "reduced", 2300.0)
+    assert params(abdomen="regular", toml=f).group == "us-regular"
+    assert params(toml=f).group == "us-reduced"

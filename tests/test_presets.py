@@ -10,7 +10,7 @@ import pytest
 from flying import flown
 
 from moth.controller.boxes import PRESETS, ControlBox, control_box
-from moth.controller.planner import draw_controls
+from moth.controller.random_sampling import draw_controls
 from moth.flight import load_flight, save_flight
 from moth.model import params
 

@@ -115,3 +115,21 @@ def test_disabled_prints_nothing(capsys):
     bar.update(5)
     bar.close()
     assert capsys.readouterr().err == ""
+
+
+def test_the_first_flight_says_it_compiles_and_starts_its_eta_after():
+    """The first flight of a process says once that it prepares the kernels, and its progress
+    starts after the first re-plan (so the compile time is not in its ETA); the second says
+    nothing of it."""
+    import subprocess
+    import sys
+
+    code = ("from moth.configuration import configuration; from moth.controller.tracker import fly; "
+            "c = configuration(samples=30); fly(c, duration=0.02, progress=True); "
+            "fly(c, duration=0.02, progress=True)")
+    err = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stderr
+    assert err.count("compiling the flight kernels (first run only") == 1
+    lines = [ln for ln in err.splitlines() if ln.startswith("fa-regular:")]
+    assert len(lines) == 2 and all("4/4 replans" in ln for ln in lines)
+    assert err.index("compiling") < err.index("fa-regular:")

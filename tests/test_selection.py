@@ -11,8 +11,9 @@ from flying import flown
 
 from moth.controller.boxes import ControlBox
 from moth.controller.goal import goal_state
-from moth.controller.planner import draw_controls, loss, weight_vector
+from moth.controller.random_sampling import draw_controls
 from moth.controller.selection import ladder, loss_bounds, select
+from moth.controller.task import loss, weight_vector
 from moth.engine.integrate import rollout
 from moth.model import params
 
@@ -79,7 +80,8 @@ def test_samples_that_diverge_cheaply_are_still_considered():
     s = int(bad[bad.size // 2])
     sel = select(y, u, exact.end[s], p, 0.02, 0.25, W, tiers=ladder(5, 80, 0.02, p))
     assert sel.index == s and sel.loss == 0.0
-    assert sel.diverged == bad.size
+    # every cheaply non-finite sample was integrated accurately, where none diverges
+    assert sel.refined >= bad.size and sel.diverged == np.count_nonzero(~exact.ok) == 0
     np.testing.assert_array_equal(sel.at, exact.at[0.25][s])
 
 

@@ -48,6 +48,9 @@ class ControlBox:
     tau_abdo: tuple = (-1e5, 1e5)
     tau_wing: tuple = (-1e5, 1e5)
 
+    def __post_init__(self):
+        self._check()
+
     @property
     def name(self) -> str:
         """``"paper-text"`` or ``"authors-code"`` if the bounds are that preset's, else ``"custom"``."""
@@ -76,8 +79,13 @@ class ControlBox:
                 f"τ_wing [{b['tau_wing'][0]:g}, {b['tau_wing'][1]:g}] dyn·cm)")
 
     def validated(self) -> ControlBox:
-        """This box, if every bound is a finite (low, high) pair with low < high within its
-        physical range (:data:`BOUND_RANGES`, α spanning at most :data:`ALPHA_SPAN_MAX`).
+        """This box (a box is validated when it is made: :meth:`_check`)."""
+        return self
+
+    def _check(self) -> None:
+        """Every bound a finite (low, high) pair with low < high within its physical range
+        (:data:`BOUND_RANGES`, α spanning at most :data:`ALPHA_SPAN_MAX`), and both torque
+        ranges symmetric, (−h, h).
 
         Raises
         ------
@@ -102,7 +110,12 @@ class ControlBox:
         if hi - lo > ALPHA_SPAN_MAX * (1 + 1e-12):
             raise ValueError(f"box.alpha: the range ({lo:g}, {hi:g}) spans {hi - lo:g} rad; expected "
                              "at most one turn (2π rad)")
-        return self
+        for name in ("tau_abdo", "tau_wing"):
+            lo, hi = (float(v) for v in getattr(self, name))
+            if lo != -hi:
+                raise ValueError(f"box.{name}: expected a symmetric range (-h, h) (a one-signed "
+                                 f"torque cannot correct both ways; docs/decisions.md §D7), got "
+                                 f"({lo:g}, {hi:g})")
 
 
 #: The named control boxes (docs/decisions.md §D7): ``paper-text`` (the default) and ``authors-code``.

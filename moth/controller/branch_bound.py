@@ -56,7 +56,7 @@ def _scatter_bounds(end, err, goal, w, safety, batch, lo, hi, spin):
 
 @compiled
 def _accurate_losses(end, ok, goal, w, batch, lo, hi):
-    """:func:`~moth.controller.selection.weighted_loss` of the rows of ``end`` (inf where not ok
+    """:func:`~moth.controller.task.weighted_loss` of the rows of ``end`` (inf where not ok
     or not finite) into lo and hi at ``batch``: the same arithmetic in the same order."""
     for i in range(batch.shape[0]):
         total = 0.0
@@ -126,7 +126,7 @@ def branch_and_bound(y, ub, c, horizon, steps, factors, jac_cap, tol, t_rec, at_
     at_slot : int
         The record returned as ``at``.
     max_steps : int
-        :data:`moth.engine.integrate.MAX_STEPS`.
+        :data:`moth.accuracy.MAX_STEPS`.
     goal, w : (8,) float64
         Goal at the horizon's end and loss weights.
     gam, a, C, m, e :
@@ -144,7 +144,10 @@ def branch_and_bound(y, ub, c, horizon, steps, factors, jac_cap, tol, t_rec, at_
     counts : (T + 1,) int64
         Samples integrated at each cheap tier, then accurately.
     diverged : int
-        Samples not finite at the first tier.
+        Samples that diverged: not finite (or the step size collapsed) at the accurate
+        setting. A sample a cheap tier could not integrate is always integrated accurately
+        (its interval is [0, ∞)), so every diverged sample is counted, with or without
+        cheap tiers.
     """
     n = ub.shape[0]
     last = steps.shape[0]  # the accurate tier
@@ -198,14 +201,10 @@ def branch_and_bound(y, ub, c, horizon, steps, factors, jac_cap, tol, t_rec, at_
             fixed_run(y0[:size], ubk, c, horizon / nsteps, nsteps, record, out, ok, err,
                       min(jac_cap, nsteps), True, gam, a, C, m, e, threads)
             end = np.empty((size, 8))
-            fine = 0
             for i in range(size):
-                fine += ok[i]
                 for q in range(8):
                     end[i, q] = out[i, 0, q] if ok[i] else np.nan
             _scatter_bounds(end, err, goal, w, factors[k], batch, lo, hi, spin)
-            if k == 0:
-                diverged = size - fine
         else:
             cost = np.empty(size)
             for i in range(size):
@@ -219,6 +218,7 @@ def branch_and_bound(y, ub, c, horizon, steps, factors, jac_cap, tol, t_rec, at_
                          nst, gam, a, C, m, e, threads)
             end = np.empty((size, 8))
             for i in range(size):
+                diverged += not ok[i]
                 for q in range(8):
                     end[i, q] = out[i, nrec - 1, q] if ok[i] else np.nan
                     acc_end[batch[i], q] = end[i, q]

@@ -1,118 +1,132 @@
-"""The planner seam: what a re-plan proposes and how it chooses; the paper's random-sampling planner.
+"""The planner seam: one interface over one task, and what every planner shares.
 
-A planner is built once per flight from the configuration and the flight's seed,
-and keeps its own state between re-plans. At re-plan k, from the state y, the
-receding-horizon loop (:func:`moth.controller.tracker.fly`) asks it to
+A planner is built once per flight (:func:`moth.controller.planners.make_planner`) from the
+configuration and the flight's seed, and keeps its own state between re-plans (a warm
+start). At re-plan k the receding-horizon loop (:func:`moth.controller.tracker.fly`) gives it
+one :class:`moth.controller.task.Task` (the true state, the goal at the horizon's end,
+the weights, the box, the horizon, the treatment's active controls, the rollout budget)
+and gets back one :class:`moth.controller.task.Plan` (the chosen control, the planner's own
+estimate of its loss, diagnostics) or None when it found no usable control. The loop,
+not the planner, integrates the chosen control at the accurate setting from the true
+state (docs/decisions.md §D17).
 
-1. :meth:`Planner.propose` candidate constant controls (N, 4): F [dyn], α [rad],
-   τ_abdo and τ_wing [dyn·cm];
-2. :meth:`Planner.choose` one of them against the goal at the horizon's end,
-   returning a :class:`moth.controller.selection.Selection` (its accurate end
-   state, its state at the executed fraction, its loss) or None if none is usable.
+What a planner may use to score candidates: :func:`cheap_losses`, the engine's fixed-step
+setting (``steps`` Rosenbrock–W steps per horizon, as the random-sampling selection's
+cheap tiers). Its ranking is then an estimate, not certified: only the paper's random
+sampling (:class:`moth.controller.random_sampling.RandomSampling`) certifies its winner
+against exact evaluation of its samples (§D13).
 
-Another optimiser (cross-entropy, gradient-based shooting, …) is a new subclass;
-``fly`` is unchanged. :class:`RandomSampling` is the paper's: ``samples`` controls
-drawn uniformly in the control box, the best by the loss of eq. 3, chosen by the
-certified selection (docs/decisions.md §D6, §D13).
+Shared helpers: :func:`replan_rng` (the random stream of re-plan k of a seed),
+:func:`gaussian_controls` (a Gaussian population around a mean, clipped to the box, α
+wrapped when the box spans a full turn) and :func:`fit` (the mean and spread of weighted
+controls, α on the circle).
 
 Examples
 --------
 >>> import numpy as np
->>> from moth.configuration import configuration
->>> from moth.controller.planner import RandomSampling
->>> planner = RandomSampling(configuration(samples=4), seed=0)
->>> planner.propose(0, np.zeros(8)).shape
-(4, 4)
+>>> from moth.controller.planner import replan_rng
+>>> a = replan_rng(0, 3).uniform(size=2); b = replan_rng(0, 3).uniform(size=2)
+>>> bool((a == b).all())
+True
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from moth.controller.boxes import ControlBox
-from moth.controller.selection import Selection, select, weighted_loss
-from moth.controller.settings import WEIGHTS
+from moth.accuracy import JAC_EVERY
+from moth.controller.task import Plan, Task
+from moth.engine.integrate import rollout
 
-__all__ = ["PLANNERS", "Planner", "RandomSampling", "draw_controls", "loss", "weight_vector"]
-
-_W_INDEX = {"x": 0, "y": 1, "theta": 2, "xd": 4, "yd": 5, "thetad": 6}
-
-
-def weight_vector(weights: dict | None = None) -> np.ndarray:
-    """Loss weights (default :data:`~moth.controller.settings.WEIGHTS`) as a vector over the 8
-    state components (0 where not penalised)."""
-    w = np.zeros(8)
-    for name, wk in (WEIGHTS if weights is None else weights).items():
-        w[_W_INDEX[name]] = wk
-    return w
-
-
-def loss(end, goal, weights: dict | None = None) -> np.ndarray:
-    """Loss of eq. 3: Σ w_k (s_k − goal_k)² over x, y, θ, ẋ, ẏ, θ̇; inf where not finite.
-
-    ``weights`` by state name; default :data:`moth.controller.settings.WEIGHTS` (Table A3).
-    """
-    return weighted_loss(end, np.asarray(goal, dtype=np.float64), weight_vector(weights))
-
-
-def draw_controls(rng: np.random.Generator, n: int, box: ControlBox, wing_torque: bool) -> np.ndarray:
-    """n controls (F, α, τ_abdo, τ_wing), uniform in the box; τ_wing = 0 if not wing_torque."""
-    u = np.empty((n, 4))
-    u[:, 0] = rng.uniform(*box.F, n)
-    u[:, 1] = rng.uniform(*box.alpha, n)
-    u[:, 2] = rng.uniform(*box.tau_abdo, n)
-    u[:, 3] = rng.uniform(*box.tau_wing, n) if wing_torque else 0.0
-    return u
+__all__ = ["Planner", "cheap_losses", "fit", "gaussian_controls", "periodic_alpha", "replan_rng"]
 
 
 class Planner:
-    """The interface of a planner (module docstring). Subclasses set :attr:`name`."""
+    """The interface of a planner (module docstring). Subclasses set :attr:`name` and
+    implement :meth:`plan`."""
 
-    #: The name recorded in result files.
+    #: The name a configuration gives (``controller.planner``).
     name = "planner"
 
     def __init__(self, config, seed: int):
         self.config = config
         self.seed = int(seed)
+        self.options = config.controller.options
+        #: The control the next re-plan warm-starts from (None: none yet); a planner that
+        #: warm-starts sets it to each plan's control.
+        self.previous = None
 
-    def propose(self, k: int, y: np.ndarray) -> np.ndarray:
-        """Candidate controls (N, 4) for re-plan ``k`` from state ``y`` (8,)."""
+    def plan(self, task: Task) -> Plan | None:
+        """The control for ``task``, or None if no candidate was usable."""
         raise NotImplementedError
 
-    def choose(self, k: int, y: np.ndarray, u: np.ndarray, goal: np.ndarray) -> Selection | None:
-        """The chosen candidate of ``u`` against ``goal`` (8,) at the horizon's end, or None."""
-        raise NotImplementedError
+    def warm_start(self, control) -> None:
+        """Warm-start the next re-plan from ``control`` (4,), as if the previous re-plan had
+        chosen it (for re-plans from states of another flight; a no-op for a planner
+        without memory)."""
+        self.previous = None if control is None else np.array(control, dtype=np.float64)
 
 
-class RandomSampling(Planner):
-    """The paper's planner: uniform random constant controls, the certified best (eq. 3).
-
-    Re-plan k draws from ``numpy.random.SeedSequence(seed, spawn_key=(k,))``, so a
-    seed fixes the flight and a re-plan does not depend on the ones before it.
-    τ_wing is 0 for the underactuated treatments (ua, us).
-    """
-
-    name = "random-sampling"
-
-    def __init__(self, config, seed: int):
-        super().__init__(config, seed)
-        self._model = config.model
-        self._box = config.control_box
-        s = config.controller
-        self._w = weight_vector(s.weight_dict)
-        self._settings = s
-
-    def propose(self, k, y):
-        rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(int(k),)))
-        return draw_controls(rng, self._settings.samples, self._box, self._model.wing_torque)
-
-    def choose(self, k, y, u, goal):
-        s = self._settings
-        # the ladder of Settings.tiers_for, its arrays cached per model
-        return select(y, u, goal, self._model, s.horizon, s.execute, self._w,
-                      screen_steps=s.screen_steps or None, mid_steps=s.mid_steps or None,
-                      tol=s.tol)
+def replan_rng(seed: int, k: int) -> np.random.Generator:
+    """The random stream of re-plan ``k`` of the flight seeded ``seed``:
+    ``SeedSequence(seed, spawn_key=(k,))``, so a re-plan never depends on the draws before it."""
+    return np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(int(k),)))
 
 
-#: The planners by name.
-PLANNERS = {RandomSampling.name: RandomSampling}
+def cheap_losses(task: Task, u: np.ndarray, steps: int):
+    """Losses (N,) and end states (N, 8) of the controls ``u`` (N, 4) from ``task.state``, each
+    integrated over the horizon with ``steps`` fixed Rosenbrock–W steps (the Jacobian every
+    :data:`~moth.accuracy.JAC_EVERY` steps). A diverged rollout has loss inf."""
+    end = rollout(task.state, u, task.horizon, task.model, steps=int(steps),
+                  jac_every=min(JAC_EVERY, int(steps)))
+    return task.loss(end), end
+
+
+def periodic_alpha(task: Task) -> bool:
+    """Whether the box's α range is one full turn (α is then drawn and averaged on the circle)."""
+    lo, hi = task.box.alpha
+    return task.active[1] and (hi - lo) >= 2 * math.pi - 1e-12
+
+
+def _into_box(u, task: Task):
+    b = task.bounds
+    if periodic_alpha(task):
+        lo = b[1, 0]
+        u[:, 1] = lo + np.mod(u[:, 1] - lo, 2 * math.pi)
+        # mod can return exactly the period for tiny negatives: the range is [lo, lo + 2π)
+        u[:, 1] = np.where(u[:, 1] >= lo + 2 * math.pi, lo, u[:, 1])
+        cols = [0, 2, 3]
+    else:
+        cols = [0, 1, 2, 3]
+    u[:, cols] = np.clip(u[:, cols], b[cols, 0], b[cols, 1])
+    return u
+
+
+def gaussian_controls(rng: np.random.Generator, mean, std, n: int, task: Task) -> np.ndarray:
+    """n controls (n, 4) drawn from N(mean, diag(std²)), clipped to the box (α wrapped into its
+    turn when :func:`periodic_alpha`); inactive controls are 0."""
+    mean, std = np.asarray(mean, dtype=np.float64), np.asarray(std, dtype=np.float64)
+    u = mean + std * rng.standard_normal((int(n), 4))
+    u = _into_box(u, task)
+    u[:, ~np.array(task.active)] = 0.0
+    return u
+
+
+def fit(u: np.ndarray, weights, task: Task):
+    """Weighted mean (4,) and standard deviation (4,) of the controls ``u`` (n, 4), weights
+    summing to 1; α's mean and spread on the circle when :func:`periodic_alpha` (the mean
+    wrapped into the box's turn, the spread that of the wrapped deviations)."""
+    w = np.asarray(weights, dtype=np.float64)
+    mean = w @ u
+    dev = u - mean
+    if periodic_alpha(task):
+        c, s = w @ np.cos(u[:, 1]), w @ np.sin(u[:, 1])
+        mean[1] = math.atan2(s, c)
+        d = np.mod(u[:, 1] - mean[1] + math.pi, 2 * math.pi) - math.pi
+        dev[:, 1] = d
+    std = np.sqrt(w @ dev ** 2)
+    mean = _into_box(mean[None, :].copy(), task)[0]
+    mean[~np.array(task.active)] = 0.0
+    return mean, std

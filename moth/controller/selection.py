@@ -2,7 +2,7 @@
 
 The paper's controller keeps, among N constant controls, the one whose end
 state has the lowest loss (eq. 3). Integrating all N samples at the accurate
-setting (:data:`moth.engine.integrate.ACCURATE_TOL`) and taking the argmin defines
+setting (:data:`moth.accuracy.ACCURATE_TOL`) and taking the argmin defines
 the *exact* winner. :func:`select` returns that same winner while integrating
 accurately only the samples that could be it.
 
@@ -58,20 +58,16 @@ import functools
 import numba as nb
 import numpy as np
 
+from moth.accuracy import JAC_EVERY, MID_STEPS, SCREEN_STEPS
 from moth.controller.branch_bound import branch_and_bound
 from moth.controller.safety import safety_for
 from moth.engine.integrate import ACCURATE_TOL, MAX_STEPS, body_controls, constants
 from moth.engine.rosenbrock import ROS34PW2
 from moth.model import Params
 
-__all__ = ["MID_STEPS", "SCREEN_STEPS", "Selection", "ladder", "loss_bounds", "select",
-           "weighted_loss"]
+__all__ = ["Selection", "ladder", "loss_bounds", "select", "tiers_for"]
 
-#: Fixed steps per 20 ms of the first tier (all samples).
-SCREEN_STEPS = 5
-#: Fixed steps per 20 ms of the last cheap tier; the tiers between double the steps.
-MID_STEPS = 80
-_JAC_EVERY = 10
+_JAC_EVERY = JAC_EVERY
 
 def ladder(screen_steps: int | None = SCREEN_STEPS, mid_steps: int | None = MID_STEPS,
            horizon: float = 0.02, params: Params | None = None) -> list:
@@ -89,6 +85,14 @@ def ladder(screen_steps: int | None = SCREEN_STEPS, mid_steps: int | None = MID_
     while mid_steps is not None and steps[-1] < mid_steps:
         steps.append(min(2 * steps[-1], int(mid_steps)))
     return [(s, safety_for(s, horizon, params)) for s in steps]
+
+
+def tiers_for(settings, params: Params) -> list:
+    """The cheap tiers a flight of the model ``params`` under the controller ``settings``
+    (:class:`moth.controller.settings.Settings`) uses: :func:`ladder` with the safety factors
+    of its stiffness class (:func:`moth.controller.safety.stiffness_class`)."""
+    return ladder(settings.screen_steps or None, settings.mid_steps or None, settings.horizon,
+                  params)
 
 
 def _tier_arrays(tiers):
@@ -122,7 +126,8 @@ class Selection:
         Samples integrated at each cheap tier, in order, then at the accurate setting
         (six entries with the default ladder of 5, 10, 20, 40 and 80 steps).
     diverged : int
-        Samples not finite at tier 0.
+        Samples that diverged at the accurate setting (every sample a cheap tier could not
+        integrate is integrated accurately, so none is missed; with or without cheap tiers).
     """
 
     index: int
@@ -136,18 +141,6 @@ class Selection:
     def refined(self) -> int:
         """Samples integrated at the accurate setting."""
         return self.tiers[-1]
-
-
-def weighted_loss(end, goal, w) -> np.ndarray:
-    """Σ_k w_k (s_k − g_k)² over the components with w_k > 0 (eq. 3); inf where not finite.
-
-    ``end`` and ``goal`` (..., 8), broadcast (NaN allowed where w_k = 0); w (8,).
-    """
-    end, goal = np.asarray(end), np.asarray(goal)
-    total = np.zeros(np.broadcast_shapes(end.shape, goal.shape)[:-1])
-    for k in np.flatnonzero(w > 0):  # a fixed order: the same bits for any batch size
-        total = total + w[k] * (end[..., k] - goal[..., k]) ** 2
-    return np.where(np.isfinite(total), total, np.inf)
 
 
 def loss_bounds(end, err, goal, w, safety):

@@ -1,4 +1,4 @@
-"""The controller's settings: samples, horizon, executed fraction, selection tiers, tolerance, weights.
+"""The controller's settings: planner, samples, horizon, executed fraction, tiers, tolerance, weights.
 
 One frozen, validated value (:class:`Settings`), part of every
 :class:`moth.configuration.Configuration`. The loss weights of Table A3 by state
@@ -6,19 +6,22 @@ variable (docs/decisions.md §D8) are :data:`WEIGHTS`.
 
 Which settings decide a flight
 ------------------------------
-``samples``, ``horizon``, ``execute``, ``tol`` and ``weights`` change the flight.
-The selection's tiers (``screen_steps``, ``mid_steps``) change only its cost: the
-selection returns the winner that integrating every sample at the accurate setting
-would pick (docs/decisions.md §D13), so :meth:`Settings.identity` leaves them out.
+``planner`` and its ``planner_options``, ``samples`` (every planner's budget of horizon
+rollouts per re-plan), ``horizon``, ``execute``, ``tol`` and ``weights`` change the flight.
+The random-sampling selection's tiers (``screen_steps``, ``mid_steps``) change only its
+cost: the selection returns the winner that integrating every sample at the accurate
+setting would pick (docs/decisions.md §D13), so :meth:`Settings.identity` leaves them out.
+
+This module is a value type: it needs neither numba nor the engine.
 
 Examples
 --------
 >>> from moth.controller.settings import Settings
 >>> s = Settings()
->>> s.samples, s.horizon, s.execute, [steps for steps, _ in s.tiers]
-(2500, 0.02, 0.25, [5, 10, 20, 40, 80])
->>> Settings(screen_steps=0).tiers  # every sample at the accurate setting
-[]
+>>> s.planner, s.samples, s.horizon, s.execute, s.screen_steps, s.mid_steps
+('random-sampling', 2500, 0.02, 0.25, 5, 80)
+>>> Settings(planner="cem").planner_dict["iterations"]
+5
 """
 
 from __future__ import annotations
@@ -27,8 +30,8 @@ import dataclasses
 import math
 
 from moth import validate
-from moth.controller.selection import MID_STEPS, SCREEN_STEPS, ladder
-from moth.engine.integrate import ACCURATE_TOL
+from moth.accuracy import ACCURATE_TOL, MID_STEPS, SCREEN_STEPS
+from moth.controller.planner_options import planner_options
 
 __all__ = ["STEPS_MAX", "WEIGHTS", "Settings"]
 
@@ -61,6 +64,13 @@ class Settings:
     weights : tuple of (str, float)
         Loss weights by state variable (x, y, theta, xd, yd, thetad), sorted by name;
         :attr:`weight_dict` gives them as a dict.
+    planner : str
+        The planner of every re-plan (:data:`moth.controller.planner_options.OPTIONS`):
+        ``random-sampling`` (the paper's, the default), ``cem``, ``mppi``.
+    planner_options : tuple of (str, value)
+        The planner's own options, every one of them (the defaults filled in), sorted by
+        name; :attr:`planner_dict` gives them as a dict. Given as a table, a partial one
+        is completed with the planner's defaults.
     """
 
     samples: int = 2500
@@ -70,6 +80,8 @@ class Settings:
     mid_steps: int = MID_STEPS
     tol: float = ACCURATE_TOL
     weights: tuple = tuple(sorted(WEIGHTS.items()))
+    planner: str = "random-sampling"
+    planner_options: tuple = ()
 
     def __post_init__(self):
         object.__setattr__(self, "samples", validate.integer("controller.samples", self.samples,
@@ -92,6 +104,8 @@ class Settings:
                              f"{self.weights!r}") from None
         validate.weights("controller.weights", w, WEIGHTS)
         object.__setattr__(self, "weights", tuple(sorted((str(k), float(v)) for k, v in w.items())))
+        options = planner_options(self.planner, self.planner_options)
+        object.__setattr__(self, "planner_options", tuple(sorted(options.as_dict().items())))
 
     @property
     def weight_dict(self) -> dict:
@@ -99,21 +113,20 @@ class Settings:
         return dict(self.weights)
 
     @property
+    def planner_dict(self) -> dict:
+        """The planner's options as ``{name: value}``."""
+        return dict(self.planner_options)
+
+    @property
+    def options(self):
+        """The planner's options as their frozen value
+        (:mod:`moth.controller.planner_options`)."""
+        return planner_options(self.planner, self.planner_dict)
+
+    @property
     def interval(self) -> float:
         """Time between re-plans, execute × horizon [s]."""
         return self.execute * self.horizon
-
-    @property
-    def tiers(self) -> list:
-        """The selection's cheap tiers [(steps, safety), ...] with the safety factors of the
-        stiffest class (:func:`moth.controller.selection.ladder`); a flight uses
-        :meth:`tiers_for` its model."""
-        return ladder(self.screen_steps or None, self.mid_steps or None, self.horizon)
-
-    def tiers_for(self, params) -> list:
-        """The cheap tiers a flight of the model ``params`` uses: the safety factors of its
-        stiffness class (:func:`moth.controller.safety.stiffness_class`)."""
-        return ladder(self.screen_steps or None, self.mid_steps or None, self.horizon, params)
 
     def replans(self, duration: float) -> int:
         """Re-plans of a flight of ``duration`` seconds: ceil(duration / (execute × horizon))."""
@@ -123,6 +136,7 @@ class Settings:
         """JSON-ready: every field, the weights as a table."""
         d = dataclasses.asdict(self)
         d["weights"] = self.weight_dict
+        d["planner_options"] = self.planner_dict
         return d
 
     def identity(self) -> dict:

@@ -9,26 +9,33 @@ Every re-plan (every ``execute × horizon`` = 5 ms by default) the controller
    horizon's end (weights of Table A3; φ is not penalised);
 4. keeps the best and moves to its state at ``execute`` (25 %) of the horizon.
 
-Selection and the recorded flight
----------------------------------
-The planner (:mod:`moth.controller.planner`) does steps 1–4; the paper's,
-:class:`~moth.controller.planner.RandomSampling`, draws the samples and chooses
-with :func:`moth.controller.selection.select`: it returns the sample that
-integrating *every* sample at the accurate setting
-(:data:`moth.engine.integrate.ACCURATE_TOL`, scaled error ≤ 1e-5 against Radau) would
-choose, while integrating accurately only the few samples whose screened loss
-bounds could still beat the best one (a certified branch and bound over the
-cheap tiers of :attr:`moth.controller.settings.Settings.tiers` (5, 10, 20, 40 and
-80 steps by default) and the accurate one; docs/decisions.md §D13). What the flight records (the next initial
-state, the predicted end state, the loss and the metrics) always comes from
-the accurate integration; ``Flight.refined`` counts the samples integrated
-accurately per re-plan. With ``controller.screen_steps = 0`` every sample is
-integrated at the accurate setting (the brute-force reference).
+Planners and the recorded flight
+--------------------------------
+Steps 1–4 are the planner's (:mod:`moth.controller.planners`, ``controller.planner``): at
+each re-plan the loop gives it one :class:`moth.controller.task.Task` and gets back one
+:class:`moth.controller.task.Plan`. The loop owns the plant step: the chosen control is
+integrated at the accurate setting (:data:`moth.accuracy.ACCURATE_TOL`, scaled error ≤ 1e-5
+against Radau) from the true state, so a flight's physics never depends on a planner's
+cheap internal evaluations; what the flight records (the next initial state, the predicted
+end state, the loss and the metrics) always comes from that accurate integration, and the
+planner's own estimate of the loss beside it (``Flight.planner_loss``; docs/decisions.md §D17).
+
+The paper's planner, :class:`~moth.controller.random_sampling.RandomSampling` (the default),
+chooses with :func:`moth.controller.selection.select`: it returns the sample that
+integrating *every* sample at the accurate setting would choose, while integrating
+accurately only the few samples whose screened loss bounds could still beat the best one
+(a certified branch and bound over cheap tiers of 5, 10, 20, 40 and 80 steps by default
+and the accurate one; §D13). Its plan carries the winner's accurate states, which are the
+loop's plant step (the same bits as integrating the control again: tested).
+``Flight.refined`` counts the samples integrated accurately per re-plan. With
+``controller.screen_steps = 0`` every sample is integrated at the accurate setting (the
+brute-force reference).
 
 Samples whose state becomes non-finite at the accurate setting are never
 selected (non-finite at a cheap tier, they are passed on to the accurate one).
-If every sample of a re-plan diverges, :class:`FlightError` is raised; it
-carries the flight up to that re-plan.
+If a planner finds no usable control (every sample of a re-plan diverges) or its chosen
+control diverges at the accurate setting, :class:`FlightError` is raised; it carries the
+flight up to that re-plan.
 
 Everything that decides the flight is one value, a
 :class:`moth.configuration.Configuration`; with it, a seed fixes the whole flight
@@ -38,16 +45,25 @@ Samples are integrated independently, so the flight is identical at any thread c
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
 
 from moth import metrics, validate
 from moth.configuration import Configuration, configuration
-from moth.controller.planner import PLANNERS, Planner, RandomSampling
+from moth.controller.planners import PLANNERS, make_planner
+from moth.controller.task import Task, weight_vector
+from moth.dynamics import jacobian, rhs
+from moth.engine.integrate import rollout
 from moth.flight import Flight
+from moth.model import Params
 
-__all__ = ["FlightError", "fly"]
+__all__ = ["FlightError", "check_dynamics", "fly", "plant_step", "settings_of"]
+
+
+#: Whether this process has flown a re-plan (its compiled kernels are then in memory).
+_KERNELS_READY = False
 
 
 class FlightError(RuntimeError):
@@ -67,8 +83,17 @@ def _configuration(config) -> Configuration:
     return configuration(config)
 
 
+def plant_step(task: Task, control) -> tuple:
+    """The plant: ``control`` (4,) held from ``task.state`` over the horizon, integrated at the
+    accurate setting (``task.tol``). Returns ``(end, at)``, the states (8,) at the horizon's
+    end and at the executed fraction (NaN if it diverged)."""
+    r = rollout(task.state, np.asarray(control, dtype=np.float64)[None, :], task.horizon,
+                task.model, tol=task.tol, fractions=(task.execute,), full=True)
+    return r.end[0], r.at[task.execute][0]
+
+
 def fly(config: Configuration | str | None = None, duration: float = 10.0, seed: int = 0,
-        progress: bool = False, planner: type[Planner] | str = RandomSampling) -> Flight:
+        progress: bool = False, planner: str | None = None) -> Flight:
     """Fly the moth after the flower for ``duration`` seconds.
 
     Parameters
@@ -83,9 +108,9 @@ def fly(config: Configuration | str | None = None, duration: float = 10.0, seed:
     progress : bool
         Show progress on stderr (:func:`moth.progress.progress`: a tqdm bar on a
         terminal, plain lines in logs).
-    planner : Planner subclass or name
-        How each re-plan proposes and chooses (:mod:`moth.controller.planner`);
-        default the paper's random sampling.
+    planner : str, optional
+        Replaces the configuration's ``controller.planner`` (a name of
+        :data:`moth.controller.planners.PLANNERS`, with that planner's default options).
 
     Returns
     -------
@@ -97,7 +122,8 @@ def fly(config: Configuration | str | None = None, duration: float = 10.0, seed:
     ValueError
         For a bad option (named in the message).
     FlightError
-        If a re-plan had no usable sample (all diverged); ``.flight`` has the flight so far.
+        If a re-plan had no usable control (all diverged, or the chosen one diverged at the
+        accurate setting); ``.flight`` has the flight so far.
 
     Examples
     --------
@@ -107,11 +133,12 @@ def fly(config: Configuration | str | None = None, duration: float = 10.0, seed:
     ((2, 4), 'paper-2022+changes')
     """
     config = _configuration(config)
-    if isinstance(planner, str):
-        planner = validate.choice("planner", planner, PLANNERS) and PLANNERS[planner]
+    if planner is not None:
+        validate.choice("planner", planner, PLANNERS)
+        config = config.replace(planner=planner)
     model, s = config.model, config.controller
-    validate.flight_arguments(model, duration, s.samples, s.horizon, s.execute, seed, None,
-                              None, config.initial_state)
+    validate.flight_arguments(model, duration, s, seed, config.initial_state)
+    check_dynamics(model, config.initial_state)
     n = s.replans(duration)
     y = config.initial_state
     times = np.arange(n + 1) * s.interval
@@ -121,9 +148,13 @@ def fly(config: Configuration | str | None = None, duration: float = 10.0, seed:
     predicted = np.full((n, 8), np.nan)
     goals = config.goal.state(config.goal.times(n, s.horizon, s.interval))
     losses = np.full(n, np.nan)
+    estimates = np.full(n, np.nan)
+    rollouts = np.zeros(n, dtype=np.int64)
     diverged = np.zeros(n, dtype=np.int64)
     refined = np.zeros(n, dtype=np.int64)
-    plan = planner(config, seed)
+    plan = make_planner(config, seed)
+    box, w = config.control_box, weight_vector(s.weight_dict)
+    active = (True, True, True, bool(model.wing_torque))
 
     def result(k, complete):
         start, end = states[:k], predicted[:k]
@@ -136,30 +167,111 @@ def fly(config: Configuration | str | None = None, duration: float = 10.0, seed:
                                                                          model.g),
                       params=model, settings=settings_of(config, duration), seed=seed,
                       wall_time=time.perf_counter() - t0, complete=complete, config=config,
-                      planner=plan.name)
+                      planner_loss=estimates[:k], rollouts=rollouts[:k])
 
     from moth.progress import progress as make_progress
 
-    bar = make_progress(n, config.group, unit="replan", enabled=progress)
+    global _KERNELS_READY
+    bar = None
     t0 = time.perf_counter()
     try:
         for k in range(n):
-            u = plan.propose(k, y)
-            sel = plan.choose(k, y, u, goals[k])
-            if sel is None:
-                raise FlightError(f"re-plan {k} (t = {times[k]:.4f} s): all {len(u)} samples "
-                                  "diverged", result(k, False))
-            diverged[k] = sel.diverged
-            refined[k] = sel.refined
-            controls[k] = u[sel.index]
-            predicted[k] = sel.end
-            losses[k] = sel.loss
-            y = sel.at.copy()
+            if bar is None and (k > 0 or _KERNELS_READY or not progress):
+                # the bar (and its ETA) starts once the kernels are compiled or loaded
+                bar = make_progress(n, config.group, unit="replan", enabled=progress, initial=k)
+            elif bar is None:
+                import sys
+
+                print("moth: compiling the flight kernels (first run only; later runs load them "
+                      "from the cache in seconds)...", file=sys.stderr, flush=True)
+            task = Task(replan=k, state=y, goal=goals[k], weights=w, box=box, horizon=s.horizon,
+                        execute=s.execute, active=active, budget=s.samples, model=model,
+                        tol=s.tol)
+            chosen = plan.plan(task)
+            if chosen is None:
+                raise FlightError(f"re-plan {k} (t = {times[k]:.4f} s): the {s.planner} planner "
+                                  f"found no usable control (all {s.samples} samples diverged)",
+                                  result(k, False))
+            if chosen.accurate is not None:
+                end, at = chosen.accurate
+            else:
+                end, at = plant_step(task, chosen.control)
+            loss = float(task.loss(end))
+            if not np.isfinite(loss):
+                raise FlightError(f"re-plan {k} (t = {times[k]:.4f} s): the control the "
+                                  f"{s.planner} planner chose diverged at the accurate setting",
+                                  result(k, False))
+            d = chosen.diagnostics
+            diverged[k] = d["diverged"]
+            refined[k] = d["accurate"]
+            rollouts[k] = d["rollouts"]
+            controls[k] = chosen.control
+            predicted[k] = end
+            losses[k] = loss
+            estimates[k] = chosen.estimate
+            y = np.array(at, dtype=np.float64)
             states[k + 1] = y
-            bar.update(1)
+            _KERNELS_READY = True
+            if bar is not None:
+                bar.update(1)
     finally:
-        bar.close()
+        if bar is not None:
+            bar.close()
     return result(n, True)
+
+
+def check_dynamics(params, y0, step: float = 20e-6) -> None:
+    """Refuse parameters that make the dynamics non-finite at the initial state.
+
+    The right-hand side and the Jacobian at ``y0`` and one integration step of
+    ``step`` seconds are evaluated with zero controls (the controls are the
+    controller's business: a sample that diverges is discarded). If any is not
+    finite, each parameter that differs from the
+    default of its treatment and abdomen is reset in turn; the message names
+    those whose reset makes the dynamics finite (or all that differ).
+
+    Parameters
+    ----------
+    params : moth.model.Params
+    y0 : array (8,)
+        Initial state [cm, rad, cm/s, rad/s].
+    step : float
+        One step of the accurate setting [s] (default 20 µs).
+
+    Raises
+    ------
+    ValueError
+        ``"parameters: the dynamics are not finite at the initial state with kappa = 1e+100;
+        expected ..."``.
+    """
+    y = np.asarray(y0, dtype=float)
+    u = np.zeros((1, 4))
+    if _finite_dynamics(params, y, u, step):
+        return
+    base = dataclasses.replace(Params(treatment=params.treatment, abdomen=params.abdomen),
+                               abdomen_scale=params.abdomen_scale)
+    changed = [f.name for f in dataclasses.fields(Params)
+               if getattr(params, f.name) != getattr(base, f.name)]
+    culprits = [n for n in changed
+                if _finite_dynamics(dataclasses.replace(params, **{n: getattr(base, n)}), y, u, step)]
+    named = culprits or changed
+    if not named:
+        raise ValueError("y0: the dynamics are not finite at this initial state; expected a "
+                         "state where the model's right-hand side is finite")
+    values = ", ".join(f"{n.removesuffix('_override')} = {getattr(params, n)!r}" for n in named)
+    raise ValueError(f"parameters: the dynamics are not finite at the initial state with {values}; "
+                     "expected values of physical size (Table A2)")
+
+
+def _finite_dynamics(params, y, u, step: float) -> bool:
+    """Whether rhs, Jacobian and one integration step are finite for every control in ``u``."""
+    try:
+        with np.errstate(all="ignore"):
+            if not (np.isfinite(rhs(y, u, params)).all() and np.isfinite(jacobian(y, u, params)).all()):
+                return False
+            return bool(np.isfinite(rollout(y, u, step, params, steps=1)).all())
+    except (ArithmeticError, SystemError, ValueError):  # the compiled batch raises on 0/0 pivots
+        return False
 
 
 def settings_of(config: Configuration, duration: float) -> dict:
@@ -169,4 +281,5 @@ def settings_of(config: Configuration, duration: float) -> dict:
     return {"duration": duration, "samples": s.samples, "horizon": s.horizon,
             "execute": s.execute, "screen_steps": s.screen_steps or -1,
             "mid_steps": s.mid_steps or -1, "tol": float(s.tol), "weights": s.weight_dict,
-            "box": config.control_box.as_dict()}
+            "box": config.control_box.as_dict(), "planner": s.planner,
+            "planner_options": s.planner_dict}

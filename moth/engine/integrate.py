@@ -8,7 +8,7 @@ Jacobian. Two settings:
   ``jac_every`` steps (a W-method keeps its order with any Jacobian): the
   cheap tiers of the controller's selection (:mod:`moth.controller.selection`);
 - **error-controlled steps** (``tol=``), each sample with its own step size:
-  the *accurate setting* (:data:`ACCURATE_TOL`, scaled error ≤ 1e-5 against
+  the *accurate setting* (:data:`~moth.accuracy.ACCURATE_TOL`, scaled error ≤ 1e-5 against
   Radau at rtol 1e-11, checked in the tests and the benchmark for both abdomen
   sizes and both control presets).
 
@@ -37,14 +37,13 @@ import numba as nb
 import numpy as np
 from numba import prange
 
+from moth.accuracy import ACCURATE_TOL, MAX_STEPS
 from moth.engine import rosenbrock
 from moth.engine.jit import compiled
 from moth.generated.kernels import N_CONSTANTS, constants_kernel, jacobian_kernel, rhs_kernel
 from moth.model import Params
 
 __all__ = [
-    "ACCURATE_TOL",
-    "MAX_STEPS",
     "Rollout",
     "block_size",
     "body_controls",
@@ -53,10 +52,6 @@ __all__ = [
     "set_threads",
 ]
 
-#: Local error tolerance (scaled by 1 cm, 1 rad, 100 cm/s, 100 rad/s) of the accurate setting.
-ACCURATE_TOL = 1e-7
-#: Most steps a sample may take at the accurate setting before it counts as failed.
-MAX_STEPS = 200_000
 
 
 _rhs = compiled(rhs_kernel)
@@ -169,7 +164,7 @@ def rollout(y0, u, duration: float, params: Params, steps: int | None = None,
     tol : float, optional
         Error-controlled steps instead: a step is accepted when its embedded
         error estimate is ≤ ``tol`` in every component scaled by 1 cm, 1 rad,
-        100 cm/s, 100 rad/s. :data:`ACCURATE_TOL` is the accurate setting.
+        100 cm/s, 100 rad/s. :data:`~moth.accuracy.ACCURATE_TOL` is the accurate setting.
 
     Returns
     -------

@@ -328,12 +328,13 @@ def _prepare_out(out) -> pathlib.Path:
 def _validate_flights(design: Design) -> None:
     """Every cell's flight options, before any flight starts (one line naming the cell)."""
     from moth import validate
+    from moth.controller.tracker import check_dynamics
 
     for c in design.cells:
-        s = c.config.controller
         try:
-            validate.flight_arguments(c.config.model, design.duration, s.samples, s.horizon,
-                                      s.execute, 0, None, None, c.config.initial_state)
+            validate.flight_arguments(c.config.model, design.duration, c.config.controller, 0,
+                                      c.config.initial_state)
+            check_dynamics(c.config.model, c.config.initial_state)
         except ValueError as exc:
             raise ValueError(f"cell {c.name}: {exc}") from None
 
