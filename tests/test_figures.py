@@ -140,7 +140,7 @@ def test_titles_name_the_configuration_not_only_the_group(tmp_path, monkeypatch)
                         real(self, *a, **k))
     figures.timeseries({"fa": stiff}, "regular", tmp_path / "a2.png")
     assert made[-1].get_suptitle().startswith("paper-2022+changes (kappa=46000) · regular abdomen")
-    assert made[-1].axes[0].get_title().startswith("fa-regular ")
+    assert made[-1].axes[0].get_title() == "fa-regular  (seed …1)\ntracking error 0.1 (mean)"
 
 
 def test_report_timeseries_draws_the_same_panels(tmp_path, monkeypatch):

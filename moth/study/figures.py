@@ -178,7 +178,8 @@ def timeseries(flights: dict, abdomen: str, path, title: str = "") -> pathlib.Pa
     Only treatments with a flight get a column (no empty panels); angles in
     degrees, lengths in cm, each flight's own goal (its configuration's) drawn over the
     flown times and in the legend beside the last column. The title names the
-    configuration (:func:`moth.plots.configuration_label`), each column its cell.
+    configuration (:func:`moth.plots.configuration_label`), each column its cell, the
+    flight's seed and its mean tracking error [body lengths].
 
     Parameters
     ----------
@@ -204,7 +205,7 @@ def timeseries(flights: dict, abdomen: str, path, title: str = "") -> pathlib.Pa
     width = 2.6 * ncol + 2.6
     fig = Figure(figsize=(width, 9))
     axes = fig.subplots(len(PANELS), ncol, sharex="col", squeeze=False)
-    fig.subplots_adjust(left=0.9 / width, right=1 - 1.9 / width, bottom=0.06, top=0.92,
+    fig.subplots_adjust(left=0.9 / width, right=1 - 1.9 / width, bottom=0.06, top=0.9,
                         wspace=0.45, hspace=0.15)
     parts = {tr: label_parts(flights[tr].config) for tr in present}
     heads = {head for head, _ in parts.values()}
@@ -212,7 +213,9 @@ def timeseries(flights: dict, abdomen: str, path, title: str = "") -> pathlib.Pa
         f = flights[tr]
         head, cell = parts[tr]
         column = cell if len(heads) == 1 else f"{head} · {cell}"
-        axes[0, j].set_title(f"{column}  (seed …{str(f.seed)[-4:]})", fontsize=MIN_FONT_PT + 2)
+        te = float(np.mean(f.tracking_error)) if len(f.tracking_error) else float("nan")
+        axes[0, j].set_title(f"{column}  (seed …{str(f.seed)[-4:]})\ntracking error {te:.3g} "
+                             "(mean)", fontsize=MIN_FONT_PT + 2)
         draw_panels(axes[:, j], f, ylabels=j == 0, legend=j == ncol - 1)
     named = f"{heads.pop()} · " if len(heads) == 1 else ""
     fig.suptitle(title or f"{named}{abdomen} abdomen: the flight with the median tracking error "
