@@ -26,7 +26,7 @@ import numpy as np
 
 from moth.figstyle import MIN_FONT_PT, legend_beside, plain_ticks, save_figure
 
-__all__ = ["CONTROL_PANELS", "PANELS", "Panel", "configuration_label", "draw_controls",
+__all__ = ["CONTROL_PANELS", "MEAN_WINDOW_S", "PANELS", "Panel", "configuration_label", "draw_controls",
            "draw_panels", "flight_panels", "goal_states", "label_parts"]
 
 
@@ -70,6 +70,10 @@ CONTROL_PANELS = (
     ("τ_abdo [dyn·cm]", lambda u: u[:, 2], "τ_abdo (abdominal torque)", "tau_abdo"),
     ("τ_wing [dyn·cm]", lambda u: u[:, 3], "τ_wing (wing torque)", "tau_wing"),
 )
+
+
+#: The running mean drawn over each control but α (a flight of random controls is a band) [s].
+MEAN_WINDOW_S = 0.1
 
 
 def goal_states(flight, t) -> np.ndarray:
@@ -117,6 +121,7 @@ def draw_panels(axes, flight, ylabels: bool = True, legend: bool = True, color: 
             ax.plot(tt, panel.values(goals), "--", color="C3", lw=0.9, label=panel.goal(goal))
         if ylabels:
             ax.set_ylabel(panel.label)
+        plain_ticks(ax, "y")
         ax.grid(alpha=0.3)
         if legend:
             legend_beside(ax)
@@ -135,8 +140,10 @@ def draw_controls(axes, flight, ylabels: bool = True, legend: bool = True, color
     """Draw the controls of one flight on a column of four axes (:data:`CONTROL_PANELS`).
 
     Each control is held from its re-plan to the next (a step line over the flown
-    times); the flight's control box is drawn as dotted lines at its bounds. A wing
-    torque the treatment does not have (ua, us: 0) says so in its legend.
+    times), with its running mean over :data:`MEAN_WINDOW_S` (F and the torques, for a
+    flight at least twice that long; a circular α has none); the flight's control box is
+    drawn as dotted lines at its bounds. A wing torque the treatment does not have (ua,
+    us: 0) says so in its legend.
 
     Parameters
     ----------
@@ -153,13 +160,20 @@ def draw_controls(axes, flight, ylabels: bool = True, legend: bool = True, color
     t = np.asarray(flight.times, dtype=np.float64)[: n + 1]
     box = _box(flight)
     bounds = box.bounds()
+    interval = float(np.median(np.diff(t))) if n else 0.0
+    window = max(1, round(MEAN_WINDOW_S / interval)) if n else 1
+    centres = (t[:n - window + 1] + t[window:]) / 2 if n >= window else t[:0]
     for ax, (label, values, name, key) in zip(axes, CONTROL_PANELS):
         if key == "tau_wing" and not flight.params.wing_torque:
             name = f"{name}: none\n({flight.params.treatment} is underactuated)"
         if n:
             v = values(u)
             ax.plot(t, np.append(v, v[-1]), drawstyle="steps-post", lw=0.5, color=color,
-                    label=name)
+                    alpha=0.55, label=name)
+            held = key != "tau_wing" or flight.params.wing_torque
+            if key != "alpha" and held and n >= 2 * window:  # α's mean over a turn: nothing
+                ax.plot(centres, np.convolve(v, np.ones(window) / window, "valid"), lw=1.2,
+                        color="k", label=f"its mean over {window * interval:.2g} s")
         lo, hi = values(np.array([[bounds[k][i] for k in ("F", "alpha", "tau_abdo", "tau_wing")]
                                   for i in (0, 1)]))
         if n:  # both bounds as one line (one legend entry)
@@ -246,6 +260,11 @@ def _short(value) -> str:
     return str(value)
 
 
+def _number(value) -> str:
+    """3 significant digits, thousands written out: 0.0906, 26.1, 3,361."""
+    return f"{value:,.0f}" if math.isfinite(value) and abs(value) >= 1000 else f"{value:.3g}"
+
+
 def flight_panels(flight, path=None, title=None):
     """The states (Fig. A2 panels) and the controls of one flight; saved to ``path`` (PNG) if given.
 
@@ -278,8 +297,9 @@ def flight_panels(flight, path=None, title=None):
     t = flight.times
     fig.suptitle(title or f"{configuration_label(flight.config)}, seed {flight.seed}, "
                  f"{t[-1] - t[0]:.3g} s, control box {_box(flight).name}\n"
-                 f"mean tracking error {summ['tracking_error_mean']:.3g} body lengths, "
-                 f"mean cost of transport {summ['cost_of_transport_mean']:.3g} (dimensionless)",
+                 f"mean tracking error {_number(summ['tracking_error_mean'])} body lengths, "
+                 f"mean cost of transport {_number(summ['cost_of_transport_mean'])} "
+                 "(dimensionless)",
                  fontsize=MIN_FONT_PT + 2)
     if path is not None:
         save_figure(fig, path, 120)

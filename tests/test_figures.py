@@ -114,6 +114,24 @@ def test_moth_plot_draws_the_controls_with_the_box():
     assert np.nanmax(alpha_box.get_ydata()) == 360.0
     ua = flight_panels(_flight(treatment="ua")).axes[8]
     assert "ua is underactuated" in ua.lines[0].get_label()
+    assert not [ln for ln in force.lines if ln.get_label().startswith("its mean")]  # 0.1 s only
+
+
+def test_the_controls_running_mean():
+    """A flight of random controls is a band: F and the torques get their mean over 0.1 s
+    (20 re-plans of 5 ms), α none."""
+    from moth.plots import flight_panels
+
+    f = _flight(100)
+    f.controls[:, 0] = np.arange(100) % 2 * 1000.0        # 0, 1000, 0, …: the mean is 500
+    force, alpha, tau_abdo, _ = flight_panels(f).axes[5:]
+    (mean,) = [ln for ln in force.lines if ln.get_label() == "its mean over 0.1 s"]
+    np.testing.assert_allclose(mean.get_ydata(), 500.0)
+    np.testing.assert_allclose(mean.get_xdata(), f.times[10:91])   # centred on its 20 re-plans
+    (ramp,) = [ln for ln in tau_abdo.lines if ln.get_label() == "its mean over 0.1 s"]
+    np.testing.assert_allclose(ramp.get_ydata(), np.interp(ramp.get_xdata() - 0.0025, f.times[:-1],
+                                                            f.controls[:, 2]), atol=1e-6)
+    assert not [ln for ln in alpha.lines if ln.get_label().startswith("its mean")]
 
 
 def test_titles_name_the_configuration_not_only_the_group(tmp_path, monkeypatch):
