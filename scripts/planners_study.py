@@ -111,8 +111,8 @@ def _figure(df: pd.DataFrame, path: pathlib.Path):
 def _table(df: pd.DataFrame) -> str:
     wide = df.pivot_table(index=["label", "state"], columns="planner", values="loss")
     best = wide.min(axis=1)
-    lines = ["| group | planner | median log10(loss / random sampling's) | wins vs random "
-             "sampling | median log10(loss / best known) |", "|---|---|---|---|---|"]
+    lines = [("| group | planner | median log10(loss / random sampling's) | wins vs random "
+              "sampling | median log10(loss / best known) |"), "|---|---|---|---|---|"]
     for g in GROUPS:
         for name in PLANNERS:
             r = np.log10(wide.loc[g, name] / wide.loc[g, "random-sampling"])
@@ -143,9 +143,9 @@ def loss_vs_tracking(arms: dict) -> pd.DataFrame:
 def _loss_tracking_md(lt: pd.DataFrame) -> str:
     from scipy import stats
 
-    lines = ["| group | planner | flights | median per-flight median loss | median tracking "
-             "error [body lengths] | median cost of transport | Spearman ρ (loss, tracking "
-             "error) across flights |", "|---|---|---|---|---|---|---|"]
+    lines = [("| group | planner | flights | median per-flight median loss | median tracking "
+              "error [body lengths] | median cost of transport | Spearman ρ (loss, tracking "
+              "error) across flights |"), "|---|---|---|---|---|---|---|"]
     for g in GROUPS:
         for name in sorted(lt.planner.unique()):
             sub = lt[(lt.group == g) & (lt.planner == name)]

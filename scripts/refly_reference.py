@@ -11,6 +11,13 @@ the same bits.
 Run this only in a change that is meant to change the flights (and then re-fly the
 studies): ``python scripts/refly_reference.py [--replans 300]``.
 
+``--platform NAME`` instead writes ``tests/data/refly-NAME.npz``: the flights of
+``refly.npz`` (same keys, seeds and re-plan count) re-flown on this floating-point platform
+from their studies' manifests, and the whole 10 s flight of ``paper-2022-40x10s``
+fa-regular run 0's per-flight means (``full/...``), for a platform whose bits differ from
+the one the studies were flown on (``tests/test_refly.py``'s docstring). Run it on such a
+platform, at a commit whose flights are those of the studies there.
+
 ``--add STUDY/CELL/RUN=FLIGHT.nc`` (repeatable) instead adds to the existing file the first
 re-plans of a committed study's flight cut from the flight file its sweep wrote (the study's
 own flight, not a re-flight), after checking that the file's seed is that run's seed in the
@@ -50,9 +57,13 @@ def main(argv=None) -> int:
     ap.add_argument("--replans", type=int, default=300)
     ap.add_argument("--add", action="append", default=[], metavar="STUDY/CELL/RUN=FILE",
                     help="add one study flight cut from its flight file")
+    ap.add_argument("--platform", metavar="NAME",
+                    help="write tests/data/refly-NAME.npz for this floating-point platform")
     args = ap.parse_args(argv)
     if args.add:
         return add_from_files(args.add)
+    if args.platform:
+        return platform_reference(args.platform)
 
     from moth.configuration import configuration
     from moth.controller.tracker import fly
@@ -73,6 +84,46 @@ def main(argv=None) -> int:
         print(f"{key}: {len(f.loss)} re-plans, seed {row['seed']}, box {row['box']}")
     atomic_write(OUT, lambda path: np.savez_compressed(path, **data))
     print(f"wrote {OUT} at commit {commit}")
+    return 0
+
+
+def platform_reference(name: str) -> int:
+    """Write ``tests/data/refly-NAME.npz`` (module docstring)."""
+    import re
+
+    from moth.controller.tracker import fly
+    from moth.io import atomic_write
+    from moth.study.records import manifest_design, read_manifest
+
+    if not re.fullmatch(r"[a-z0-9][a-z0-9-]{0,30}", name):
+        raise SystemExit(f"--platform: expected a short lower-case name, got {name!r}")
+    ref = dict(np.load(OUT))
+    n = int(ref["replans"])
+    commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True,
+                            text=True, check=True).stdout.strip()
+    data = {"replans": np.int64(n), "commit": np.str_(commit)}
+    results = ROOT / "docs" / "results"
+    keys = sorted({k.rsplit("/", 1)[0] for k in ref if k.count("/") == 3})
+    for key in keys:
+        study, cell, _ = key.split("/")
+        config = manifest_design(read_manifest(results / study)).cell(cell).config
+        seed = int(ref[f"{key}/seed"])
+        f = fly(config, duration=n * config.controller.interval, seed=seed)
+        data[f"{key}/seed"] = np.uint64(seed)
+        for field in ("controls", "states", "predicted", "loss"):
+            data[f"{key}/{field}"] = getattr(f, field)
+        print(f"{key}: {n} re-plans re-flown")
+    study = "paper-2022-40x10s"
+    design = manifest_design(read_manifest(results / study))
+    row = study_row(study, "fa-regular", 0)
+    f = fly(design.cell("fa-regular").config, duration=design.duration, seed=int(row["seed"]))
+    s = f.summary()
+    for k in ("tracking_error_mean", "cost_of_transport_mean", "tracking_error_authors_mean"):
+        data[f"full/{study}/fa-regular/0/{k}"] = np.float64(s[k])
+        print(f"full {k}: {s[k]!r} here, {row[k]} in the committed study")
+    path = OUT.with_name(f"refly-{name}.npz")
+    atomic_write(path, lambda p: np.savez_compressed(p, **data))
+    print(f"wrote {path} at commit {commit}")
     return 0
 
 

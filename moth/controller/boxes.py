@@ -79,7 +79,7 @@ class ControlBox:
                 f"τ_wing [{b['tau_wing'][0]:g}, {b['tau_wing'][1]:g}] dyn·cm)")
 
     def validated(self) -> ControlBox:
-        """This box (a box is validated when it is made: :meth:`_check`)."""
+        """This box (a box checks its bounds when it is made, so every box is valid)."""
         return self
 
     def _check(self) -> None:
