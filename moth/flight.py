@@ -123,6 +123,7 @@ class Flight:
     config: object = None
     planner_loss: np.ndarray = None
     rollouts: np.ndarray = None
+    _summary: dict = dataclasses.field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         if self.config is None:
@@ -150,7 +151,17 @@ class Flight:
             ``cost_of_transport_nonfinite``, ``refined_min``, ``refined_median``,
             ``refined_max`` (samples per re-plan at the accurate setting; NaN for a flight
             without re-plans), ``wall_time_s``, ``complete``.
+
+        Notes
+        -----
+        Computed once per flight (a flight's arrays are not changed after it is made; the
+        result file and ``moth fly`` both read it); each call returns a copy.
         """
+        if self._summary is None:
+            self._summary = self._compute_summary()
+        return dict(self._summary)
+
+    def _compute_summary(self) -> dict:
         ref = np.asarray(self.refined)
         return {
             "group": self.params.group, "seed": self.seed, "replans": len(self.loss),

@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 import re
 
+from moth.controller.settings import replan_count
+
 __all__ = ["SHORT_REPLANS", "duration_warnings", "parse_angle"]
 
 #: Flights of fewer re-plans than this get a warning: they show little tracking.
@@ -31,7 +33,7 @@ def duration_warnings(duration, horizon: float = 0.02, execute: float = 0.25) ->
     """
     try:
         dt = float(execute) * float(horizon)
-        n = math.ceil(float(duration) / dt - 1e-9)
+        n = replan_count(float(duration), dt)
     except (TypeError, ValueError, ZeroDivisionError, OverflowError):
         return []
     if not (n >= 1 and dt > 0):

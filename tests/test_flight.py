@@ -182,3 +182,16 @@ def test_format1_files_still_load_with_their_overrides(flight, tmp_path):
     _assert_same(dataclasses.replace(flight, refined=np.full_like(flight.refined, 8),
                                      settings=_old_settings(flight.settings)), back)
     assert back.params.m2 == 0.5
+
+
+def test_moth_fly_computes_the_metrics_once(tmp_path, monkeypatch):
+    """The per-flight metrics are computed once per flight, though the result file and the
+    command's printout both show them."""
+    from moth import cli, metric_table
+
+    calls = []
+    real = metric_table.compute
+    monkeypatch.setattr(metric_table, "compute", lambda f: calls.append(1) or real(f))
+    assert cli.main(["fly", "--duration", "0.01", "--samples", "20", "--no-progress",
+                     "--out", str(tmp_path / "f.nc")]) == 0
+    assert len(calls) == 1

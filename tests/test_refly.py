@@ -24,8 +24,13 @@ certified selection and is not expected to re-fly.
 Platforms. The bits of a flight depend on the floating-point platform it is flown on, not
 only on the code: ``refly.npz`` and the committed studies were flown on one (an x86-64 with
 AVX-512); on another (an AMD EPYC, AVX2) the same code at the same commit gives flights that
-differ from re-plan 0 by about 1e-6 relative (the error-controlled steps choose other step
-sizes after a last-bit difference). A platform whose bits differ gets its own reference,
+differ from re-plan 0 by about 1e-6 relative. The cause: ROS34PW2's transformed
+coefficients are computed at import with ``np.linalg.inv`` and BLAS products
+(``moth.engine.rosenbrock._ros34pw2``), whose last bits depend on the OpenBLAS kernel the CPU
+selects (on this AMD machine three kernel families give three sets of bits, none the
+studies'); the error-controlled steps then choose other step sizes. Exact coefficients
+(rational arithmetic, rounded once) would make every platform agree, and change every
+committed flight: left for a change that re-flies the studies. A platform whose bits differ gets its own reference,
 ``refly-<name>.npz``, written there by ``scripts/refly_reference.py --platform NAME`` from
 the same manifests and seeds, with the full flight's per-flight means. The tests use the
 reference whose first re-plan this checkout reproduces to the bit, and demand every bit of

@@ -33,12 +33,18 @@ from moth import validate
 from moth.accuracy import ACCURATE_TOL, MID_STEPS, SCREEN_STEPS
 from moth.controller.planner_options import planner_options
 
-__all__ = ["STEPS_MAX", "WEIGHTS", "Settings"]
+__all__ = ["STEPS_MAX", "WEIGHTS", "Settings", "replan_count"]
 
 #: Loss weights of Table A3, by state variable (docs/decisions.md §D8). φ and φ̇ are not penalised.
 WEIGHTS = {"x": 1e9, "y": 1e10, "theta": 1e10, "xd": 1e-5, "yd": 1e-5, "thetad": 1e8}
 #: Most fixed steps per horizon a cheap tier may take (beyond this the accurate tier is cheaper).
 STEPS_MAX = 10_000
+
+
+def replan_count(duration: float, interval: float) -> int:
+    """Re-plans of a flight of ``duration`` seconds re-planned every ``interval`` seconds:
+    ceil(duration / interval), a whole re-plan for a part (the one home of this formula)."""
+    return math.ceil(duration / interval - 1e-9)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -129,8 +135,8 @@ class Settings:
         return self.execute * self.horizon
 
     def replans(self, duration: float) -> int:
-        """Re-plans of a flight of ``duration`` seconds: ceil(duration / (execute × horizon))."""
-        return math.ceil(duration / self.interval - 1e-9)
+        """Re-plans of a flight of ``duration`` seconds: :func:`replan_count` of the interval."""
+        return replan_count(duration, self.interval)
 
     def as_dict(self) -> dict:
         """JSON-ready: every field, the weights as a table."""
