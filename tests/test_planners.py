@@ -184,3 +184,22 @@ def test_fly_planner_keyword_and_unknown_name():
     with pytest.raises(ValueError, match="planner: expected one of"):
         fly(_config("random-sampling"), duration=0.005, planner="nope")
     assert math.isfinite(f.loss[0])
+
+
+def test_the_same_fly_command_twice_writes_the_same_file_but_its_wall_time(tmp_path):
+    import xarray as xr
+
+    from moth import cli
+
+    for name in ("a.nc", "b.nc"):
+        assert cli.main(["fly", "--planner", "cem", "--duration", "0.02", "--samples", "100",
+                         "--no-progress", "--out", str(tmp_path / name)]) == 0
+    with xr.open_dataset(tmp_path / "a.nc") as a, xr.open_dataset(tmp_path / "b.nc") as b:
+        assert a.attrs["planner"] == "cem"
+        assert a.attrs["setting_planner"] == "cem"
+        assert '"iterations": 5' in a.attrs["setting_planner_options_json"]
+        differ = {k for k in a.attrs if a.attrs[k] != b.attrs.get(k)}
+        assert differ <= {"wall_time_s", "summary_wall_time_s"}
+        for k in differ:
+            del a.attrs[k], b.attrs[k]
+        assert a.identical(b)

@@ -86,7 +86,14 @@ def run(args) -> int:
               f"median {summary['tracking_error_median']:.4g} body lengths")
         print(f"  cost of transport mean {summary['cost_of_transport_mean']:.4g}  "
               f"median {summary['cost_of_transport_median']:.4g} (dimensionless)")
-        print(f"  refined samples per re-plan min {summary['refined_min']}  "
-              f"median {summary['refined_median']}  max {summary['refined_max']}")
+        if s.planner == "random-sampling":
+            print(f"  refined samples per re-plan min {summary['refined_min']}  "
+                  f"median {summary['refined_median']}  max {summary['refined_max']}")
+        else:
+            import numpy as np
+
+            print(f"  planner {s.planner}: rollouts per re-plan max {int(flight.rollouts.max())}; "
+                  f"its own loss estimate / the accurate loss, median "
+                  f"{np.median(flight.planner_loss / flight.loss):.4g}")
         print(f"  wrote {out}")
     return status
