@@ -214,5 +214,6 @@ def test_rerun_leaves_no_stale_file(tmp_path, monkeypatch, capsys):
     capsys.readouterr()
     names = sorted(p.name for p in out.iterdir())
     assert names == [".moth-outputs.json", "metrics.csv", "metrics.png", "mine.txt",
-                     "settings.json", "tracks.png"]
+                     "settings.json", "skipped.csv", "tracks.png"]  # no stale tests.csv
     assert len(pd.read_csv(out / "metrics.csv")) == 3
+    assert pd.read_csv(out / "skipped.csv").empty  # written, empty: nothing skipped this time
