@@ -436,3 +436,43 @@ def test_the_parameter_files_group_and_the_flags_must_agree(tmp_path, capsys):
     assert main(["fly", "--params", str(toml), "--treatment", "us", "--duration", "0.005",
                  "--samples", "5", "--out", str(out), "--no-progress"]) == 0
     assert load_flight(out).params.treatment == "us"
+
+
+def test_a_command_line_value_never_silently_overrides_the_designs(tmp_path):
+    f = tmp_path / "d.toml"
+    f.write_text('configuration = "paper-2022"\nruns = 3\nduration = 0.01\n[factors]\n'
+                 'treatment = ["fa"]\nabdomen = ["regular"]\n')
+    assert design.read_design(f, runs=3).runs == 3  # the same value: fine
+    assert design.read_design(f, seed=5).seed == 5  # a value the file leaves out: applied
+    with pytest.raises(ValueError, match=r"sets runs = 3, and the command line --runs 10"):
+        design.read_design(f, runs=10)
+
+
+def test_a_resume_mismatch_shared_by_every_cell_is_said_once(tmp_path):
+    from moth.study.sweep import _merge
+
+    old = design.paper_design(design.configuration(samples=20), runs=1, duration=0.01)
+    new = design.paper_design(design.configuration(samples=20, kappa=2300.0), runs=1,
+                              duration=0.01)
+    with pytest.raises(ValueError) as info:
+        _merge(old, new, tmp_path)
+    text = str(info.value)
+    assert "every cell (8): params.kappa: 2300.0 now, 23000.0 there" in text
+    assert text.count("params.kappa") == 1
+
+
+def test_a_sweep_that_adds_flights_says_the_report_is_stale(tmp_path, capsys):
+    from moth import cli
+
+    out = tmp_path / "s"
+    args = ["sweep", "--groups", "fa-regular", "--duration", "0.01", "--samples", "20",
+            "--workers", "1", "--no-progress", "--out", str(out)]
+    assert cli.main([*args, "--runs", "1"]) == 0
+    assert cli.main(["report", str(out)]) == 0
+    capsys.readouterr()
+    assert cli.main([*args, "--runs", "1"]) == 0  # nothing added: nothing said
+    assert "stale" not in capsys.readouterr().err
+    assert cli.main([*args, "--runs", "2"]) == 0
+    err = capsys.readouterr().err
+    assert "was written before these 1 flights were added" in err
+    assert f"moth report {out}" in err

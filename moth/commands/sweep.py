@@ -56,4 +56,8 @@ def run(args) -> int:
           f"({res.flown} flown now, {res.skipped} kept, {len(res.rerun)} re-flown after a bad "
           f"file, {res.failed} failed, {len(res.ignored)} other files ignored) in "
           f"{res.wall_time:.1f} s")
+    report = res.out / "report.md"
+    if res.flown and report.exists():
+        print(f"moth sweep: {report} was written before these {res.flown} flights were added; "
+              f"it is stale: run `moth report {res.out}` to bring it up to date", file=sys.stderr)
     return 0

@@ -278,7 +278,8 @@ _KEYS = {"configuration", "runs", "duration", "samples", "seed", "factors", "cel
 
 def read_design(path, **overrides) -> Design:
     """A :class:`Design` from a TOML design file (module docstring); ``overrides`` (runs,
-    duration, seed, samples) win over the file. A relative ``configuration`` file is read
+    duration, seed, samples) fill what the file leaves out; one that contradicts the file is
+    refused (never silently overriding). A relative ``configuration`` file is read
     relative to the design file's folder."""
     path = pathlib.Path(path)
     if not path.is_file():
@@ -296,7 +297,13 @@ def read_design(path, **overrides) -> Design:
     if isinstance(base, str) and base.endswith(".toml") and not pathlib.Path(base).is_absolute():
         base = str(path.parent / base)
     kw = {k: d[k] for k in ("runs", "duration", "seed", "samples") if k in d}
-    kw.update({k: v for k, v in overrides.items() if v is not None})
+    for k, v in overrides.items():
+        if v is None:
+            continue
+        if k in kw and kw[k] != v:
+            raise ValueError(f"design file {path} sets {k} = {kw[k]!r}, and the command line "
+                             f"--{k} {v!r}; give it in one place (edit the design to change it)")
+        kw[k] = v
     factors = d.get("factors", {})
     if not isinstance(factors, dict):
         raise ValueError(f"design file {path}: [factors] must be a table, got {factors!r}")

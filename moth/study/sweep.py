@@ -165,11 +165,18 @@ def _merge(old: Design | None, new: Design, path) -> Design:
     if old.seed != new.seed:
         problems.append(f"seed: {old.seed} there, {new.seed} now")
     recorded = {c.name: c for c in old.cells}
+    by_diff: dict = {}  # a difference that repeats in every cell is said once
     for c in new.cells:
         if c.name in recorded:
             diffs = c.config.differences(recorded[c.name].config, "now", "there")
             if diffs:
-                problems.append(f"cell {c.name}: " + "; ".join(diffs[:6]))
+                by_diff.setdefault("; ".join(diffs[:6]), []).append(c.name)
+    shared = [c.name for c in new.cells if c.name in recorded]
+    for text, names in by_diff.items():
+        where = (f"every cell ({len(names)})" if len(names) == len(shared) and len(names) > 1
+                 else f"cell {names[0]}" if len(names) == 1
+                 else f"cells {', '.join(names)}")
+        problems.append(f"{where}: {text}")
     if problems:
         raise ValueError(f"{path} records a study with other settings ({'; '.join(problems)}); "
                          "use the same design to resume (new cells and more runs are fine), or "
