@@ -62,10 +62,6 @@ def _grouped(entries) -> str:
     return "\n".join(lines)
 
 
-class UserError(Exception):
-    """An error caused by the user's input; printed without a traceback."""
-
-
 #: Exit status of a bad input (argparse's), and of an unexpected internal error.
 EXIT_USAGE, EXIT_INTERNAL = 2, 70
 #: Exit status after SIGTERM (128 + 15, as a shell reports a process it terminated).
@@ -242,7 +238,7 @@ def main(argv: list[str] | None = None) -> int:
         status = int(args._run(args) or 0)
         termination.check()  # a SIGTERM whose exception was lost on the way
         return status
-    except (ValueError, OSError, UserError) as exc:  # OSError: missing, unreadable, unwritable
+    except (ValueError, OSError) as exc:  # OSError: missing, unreadable, unwritable
         print(f"moth {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_USAGE
     except Terminated:
