@@ -18,7 +18,8 @@ fa-regular run 0's per-flight means (``full/...``), for a platform whose bits di
 the one the studies were flown on (``tests/test_refly.py``'s docstring). Run it on such a
 platform, at a commit whose flights are those of the studies there.
 
-``--add STUDY/CELL/RUN=FLIGHT.nc`` (repeatable) instead adds to the existing file the first
+``--add STUDY/CELL/RUN=FLIGHT.nc`` (repeatable; with ``--platform NAME`` into that platform's
+file: a study flown there) instead adds to the existing file the first
 re-plans of a committed study's flight cut from the flight file its sweep wrote (the study's
 own flight, not a re-flight), after checking that the file's seed is that run's seed in the
 study's flights.csv.
@@ -61,7 +62,8 @@ def main(argv=None) -> int:
                     help="write tests/data/refly-NAME.npz for this floating-point platform")
     args = ap.parse_args(argv)
     if args.add:
-        return add_from_files(args.add)
+        return add_from_files(args.add, OUT if args.platform is None
+                              else OUT.with_name(f"refly-{args.platform}.npz"))
     if args.platform:
         return platform_reference(args.platform)
 
@@ -127,12 +129,13 @@ def platform_reference(name: str) -> int:
     return 0
 
 
-def add_from_files(specs) -> int:
-    """Add ``STUDY/CELL/RUN=FILE`` entries (the flight's first ``replans`` re-plans) to OUT."""
+def add_from_files(specs, into=OUT) -> int:
+    """Add ``STUDY/CELL/RUN=FILE`` entries (the flight's first ``replans`` re-plans) to ``into``
+    (``refly.npz``, or with ``--platform NAME`` that platform's file)."""
     from moth.flight import load_flight
     from moth.io import atomic_write
 
-    data = dict(np.load(OUT))
+    data = dict(np.load(into))
     n = int(data["replans"])
     for spec in specs:
         key, _, path = spec.partition("=")
@@ -149,8 +152,8 @@ def add_from_files(specs) -> int:
         data[f"{key}/predicted"] = f.predicted[:n]
         data[f"{key}/loss"] = f.loss[:n]
         print(f"{key}: the first {n} re-plans of {path}")
-    atomic_write(OUT, lambda p: np.savez_compressed(p, **data))
-    print(f"wrote {OUT}")
+    atomic_write(into, lambda p: np.savez_compressed(p, **data))
+    print(f"wrote {into}")
     return 0
 
 

@@ -203,3 +203,20 @@ def test_the_same_fly_command_twice_writes_the_same_file_but_its_wall_time(tmp_p
         for k in differ:
             del a.attrs[k], b.attrs[k]
         assert a.identical(b)
+
+
+def test_a_report_of_a_design_with_a_planner_factor_shows_one_cell_per_planner(tmp_path):
+    from moth import cli
+
+    d = tmp_path / "design.toml"
+    d.write_text('configuration = "paper-2022"\nruns = 1\nduration = 0.01\nsamples = 30\n'
+                 '[factors]\ntreatment = ["fa"]\nabdomen = ["regular"]\n'
+                 'planner = ["random-sampling", "cem", "mppi"]\n')
+    out = tmp_path / "s"
+    assert cli.main(["sweep", "--design", str(d), "--workers", "1", "--no-progress",
+                     "--out", str(out)]) == 0
+    assert cli.main(["report", str(out)]) == 0
+    text = (out / "report.md").read_text()
+    for name in NAMES:
+        assert f"fa-regular+planner={name}" in text
+    assert '`controller.planner` = `"cem"`' in text  # the cell's difference from the base

@@ -51,12 +51,21 @@ from moth.study.records import manifest_design, read_manifest
 RESULTS = pathlib.Path(__file__).parents[1] / "docs" / "results"
 DATA = pathlib.Path(__file__).resolve().parent / "data" / "refly.npz"
 REF = dict(np.load(DATA))
-FLIGHTS = sorted({k.rsplit("/", 1)[0] for k in REF if k.count("/") == 3})
+
+
+def _flights(ref) -> set:
+    return {k.rsplit("/", 1)[0] for k in ref if k.count("/") == 3}
+
+
+#: Every reference flight of every platform (a study flown on one platform has its reference
+#: flight in that platform's file only).
+FLIGHTS = sorted(_flights(REF).union(*(_flights(np.load(p))
+                                       for p in DATA.parent.glob("refly-*.npz"))))
 
 
 def _probe(ref) -> bool:
     """Whether this checkout re-flies the first re-plan of ``ref``'s first flight to the bit."""
-    key = min({k.rsplit("/", 1)[0] for k in ref if k.count("/") == 3})
+    key = "paper-2022-40x10s/fa-regular/0"  # every platform's file has it
     study, cell, _ = key.split("/")
     config = manifest_design(read_manifest(RESULTS / study)).cell(cell).config
     f = fly(config, duration=config.controller.interval, seed=int(ref[f"{key}/seed"]))
@@ -99,11 +108,16 @@ def test_a_committed_paper_flight_refies_bit_for_bit():
 def test_every_committed_study_has_a_reference_flight():
     studies = {p.parent.name for p in RESULTS.glob("*/flights.csv")} - {"study-5x10s"}
     assert studies == {f.split("/")[0] for f in FLIGHTS}
+    for path in DATA.parent.glob("refly-*.npz"):  # a platform's file re-flies the studies too
+        assert _flights(REF) <= _flights(np.load(path)), path.name
 
 
 @pytest.mark.parametrize("key", FLIGHTS)
 def test_study_flight_reflies_bit_for_bit(key):
-    _, ref = platform_reference()
+    platform, ref = platform_reference()
+    if f"{key}/seed" not in ref:
+        pytest.skip(f"{key} was flown on another platform than this one ({platform}): its "
+                    "reference flight is that platform's")
     study, cell, run = key.split("/")
     design = manifest_design(read_manifest(RESULTS / study))
     seed = int(ref[f"{key}/seed"])
