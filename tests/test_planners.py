@@ -121,9 +121,10 @@ def test_a_heuristic_planner_records_its_estimate_beside_the_accurate_loss(name)
 def test_cem_beats_random_sampling_at_fixed_states_by_a_sign_test():
     """At 40 states of random-sampling flights (two groups, the paper's budget of 2500
     rollouts), the cross-entropy method's accurate loss is lower than random sampling's at
-    significantly more than half of them: one-sided sign test at α = 0.01. With 40 states the
-    test has power ≥ 0.99 if CEM wins at 80 % of states (its measured rate is higher:
-    docs/results/planners-paper-2022/tuning.md), so a failure means CEM got worse."""
+    significantly more than half of them: one-sided sign test at α = 0.01 (28 wins of 40 or
+    more). Its power is 0.957 if CEM wins at 80 % of the states, and above 0.999 at the 94 %
+    measured on the tuning states (docs/results/planners-paper-2022/tuning.md), so a failure
+    means CEM got worse, not bad luck."""
     states = []
     for g in GROUPS:
         t, a = g.split("-")
@@ -143,8 +144,9 @@ def test_cem_beats_random_sampling_at_fixed_states_by_a_sign_test():
     wins = int((ce < rs.loc[ce.index]).sum())
     p = stats.binomtest(wins, len(ce), 0.5, alternative="greater").pvalue
     assert p < 0.01, (wins, len(ce))
-    power = 1 - stats.binom.cdf(stats.binom.ppf(0.99, 40, 0.5), 40, 0.8)
-    assert power >= 0.99  # the stated power of the test
+    # the stated power: the test rejects at k ≥ 28 wins of 40 (P ≤ 0.01 under a fair coin)
+    k = next(k for k in range(41) if stats.binom.sf(k - 1, 40, 0.5) <= 0.01)
+    assert k == 28 and stats.binom.sf(k - 1, 40, 0.8) > 0.95
 
 
 def test_the_planner_and_its_options_are_recorded_in_the_result_file(tmp_path):
@@ -160,7 +162,10 @@ def test_the_planner_and_its_options_are_recorded_in_the_result_file(tmp_path):
 def test_changing_the_planner_resets_its_options_and_a_partial_table_merges():
     c = configuration(planner="cem").replace(planner_options={"iterations": 7})
     assert c.controller.planner_dict["iterations"] == 7
-    assert c.controller.planner_dict["elite_fraction"] == 0.1  # merged, not zeroed
+    from moth.controller.planner_options import planner_options
+
+    # merged with the defaults, not zeroed
+    assert c.controller.planner_dict["elite_fraction"] == planner_options("cem").elite_fraction
     m = c.replace(planner="mppi")
     assert m.controller.planner_dict == configuration(planner="mppi").controller.planner_dict
     with pytest.raises(ValueError, match="planner_options.*unknown option.*'noise'"):
