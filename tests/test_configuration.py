@@ -120,10 +120,18 @@ def test_a_design_that_adds_a_level_flies_only_the_new_cell(tmp_path):
     assert flight_seed(0, "fa-regular+kappa=2300", 0) == records.load_checked(
         records.flight_path(tmp_path / "s", "fa-regular+kappa=2300", 0),
         d2.cell("fa-regular+kappa=2300"), 0, d2).seed
-    # Any change of a cell is refused, naming it.
+    # Any change of a cell is refused, naming it (a change every cell shares, once).
     toml.write_text(toml.read_text().replace("samples = 15", "samples = 16"))
-    with pytest.raises(ValueError, match="cell fa-regular\\+kappa=2300: controller.samples: 16 now, "
+    with pytest.raises(ValueError, match=r"every cell \(3\): controller.samples: 16 now, "
                                          "15 there"):
+        run_sweep(tmp_path / "s", read_design(toml), workers=1, progress=False)
+    # ... and a change of one cell names that cell
+    toml.write_text(toml.read_text().replace("samples = 16", "samples = 15").replace(
+        "230000.0]", "230000.0]\n[[cells]]\nname = \"x\"\ntreatment = \"fa\"\n"
+        "abdomen = \"regular\"\n"))
+    run_sweep(tmp_path / "s", read_design(toml), workers=1, progress=False)
+    toml.write_text(toml.read_text().replace('name = "x"', 'name = "x"\nkappa = 1000.0'))
+    with pytest.raises(ValueError, match=r"cell x: params.kappa: 1000.0 now, 23000.0 there"):
         run_sweep(tmp_path / "s", read_design(toml), workers=1, progress=False)
 
 

@@ -254,7 +254,7 @@ def test_unwritable_output_folder(tmp_path):
 def test_resume_with_other_settings_refused(serial):
     out, _ = serial
     before = {p: p.stat().st_mtime_ns for p in (out / "flights").glob("*/*.nc")}
-    with pytest.raises(ValueError, match="cell fa-regular: controller.samples: 21 now, 20 there"):
+    with pytest.raises(ValueError, match=r"every cell \(2\): controller.samples: 21 now, 20 there"):
         swept(out, runs=2, groups=PAIR, workers=1, **{**TINY, "samples": 21})
     assert before == {p: p.stat().st_mtime_ns for p in (out / "flights").glob("*/*.nc")}
 
