@@ -181,7 +181,7 @@ def main(argv=None):
         _states_md(pd.read_csv(out / "replan_losses.csv"), a, out)  # from the table written
     else:
         _states_part(a, out)
-        rs_flights = pd.read_csv(out / "replan_flights.csv")
+    rs_flights = pd.read_csv(out / "replan_flights.csv")
     if a.arm:
         arms = dict(x.split("=", 1) for x in a.arm)
         lt = pd.concat([rs_flights, loss_vs_tracking(arms)], ignore_index=True)
