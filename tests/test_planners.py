@@ -15,7 +15,7 @@ import pytest
 from scipy import stats
 
 from moth.configuration import configuration
-from moth.controller import cem, mppi
+from moth.controller import planner
 from moth.controller.planners import PLANNERS
 from moth.controller.task import Task, weight_vector
 from moth.controller.tracker import fly, plant_step
@@ -89,12 +89,11 @@ class _Counter:
         return self.real(task, u, steps)
 
 
-@pytest.mark.parametrize("module", [cem, mppi])
+@pytest.mark.parametrize("name", ["cem", "mppi"])
 @pytest.mark.parametrize("samples", [7, 100, 2500])
-def test_the_budget_is_respected_counted_at_the_engines_door(module, samples, monkeypatch):
-    counter = _Counter(module.cheap_losses)
-    monkeypatch.setattr(module, "cheap_losses", counter)
-    name = {cem: "cem", mppi: "mppi"}[module]
+def test_the_budget_is_respected_counted_at_the_engines_door(name, samples, monkeypatch):
+    counter = _Counter(planner.cheap_losses)
+    monkeypatch.setattr(planner, "cheap_losses", counter)
     f = fly(_config(name, samples=samples), duration=0.015, seed=0)
     spent = np.zeros(len(f.loss), dtype=int)
     for k, n in counter.rows:

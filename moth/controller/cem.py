@@ -31,7 +31,7 @@ import math
 
 import numpy as np
 
-from moth.controller.planner import Planner, cheap_losses, fit, gaussian_controls, replan_rng
+from moth.controller.planner import Planner, fit, population
 from moth.controller.task import Plan, Task
 
 __all__ = ["CrossEntropy"]
@@ -45,22 +45,15 @@ class CrossEntropy(Planner):
 
     def plan(self, task: Task) -> Plan | None:
         o = self.options
-        rng = replan_rng(self.seed, task.replan)
-        b = task.bounds
-        width = b[:, 1] - b[:, 0]
+        rng, _, width, mean = self.start(task)
         iterations = min(o.iterations, task.budget)
-        population = task.budget // iterations
-        elites = max(1, math.ceil(o.elite_fraction * population))
-        mean = self.previous if (o.warm_start and self.previous is not None) \
-            else b.mean(axis=1)
+        size = task.budget // iterations
+        elites = max(1, math.ceil(o.elite_fraction * size))
         std = o.init_std * width
         best_u, best_loss, spent, diverged = None, math.inf, 0, 0
         for _ in range(iterations):
-            u = gaussian_controls(rng, mean, std, population, task)
-            u[0] = mean
-            losses, _ = cheap_losses(task, u, o.eval_steps)
+            u, losses, finite = population(rng, mean, std, size, task, o.eval_steps)
             spent += len(u)
-            finite = np.isfinite(losses)
             diverged += int((~finite).sum())
             if not finite.any():
                 continue

@@ -31,7 +31,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from moth.controller.planner import Planner, cheap_losses, fit, gaussian_controls, replan_rng
+from moth.controller import planner as _planner
+from moth.controller.planner import Planner, fit, population
 from moth.controller.task import Plan, Task
 
 __all__ = ["MPPI"]
@@ -44,21 +45,14 @@ class MPPI(Planner):
 
     def plan(self, task: Task) -> Plan | None:
         o = self.options
-        rng = replan_rng(self.seed, task.replan)
-        b = task.bounds
-        width = b[:, 1] - b[:, 0]
+        rng, _, width, mean = self.start(task)
         iterations = max(1, min(o.iterations, task.budget - 1))
-        population = max(1, (task.budget - 1) // iterations)
-        mean = self.previous if (o.warm_start and self.previous is not None) \
-            else b.mean(axis=1)
+        size = max(1, (task.budget - 1) // iterations)
         std = o.noise * width
         spent, diverged = 0, 0
         for _ in range(iterations):
-            u = gaussian_controls(rng, mean, std, population, task)
-            u[0] = mean
-            losses, _ = cheap_losses(task, u, o.eval_steps)
+            u, losses, finite = population(rng, mean, std, size, task, o.eval_steps)
             spent += len(u)
-            finite = np.isfinite(losses)
             diverged += int((~finite).sum())
             if not finite.any():
                 continue
@@ -70,7 +64,7 @@ class MPPI(Planner):
             else:
                 w[finite] = (losses[finite] == low).astype(float)
             mean, _ = fit(u, w / w.sum(), task)
-        estimate, _ = cheap_losses(task, mean[None, :], o.eval_steps)
+        estimate, _ = _planner.cheap_losses(task, mean[None, :], o.eval_steps)
         spent += 1
         self.previous = mean
         return Plan(control=mean, estimate=float(estimate[0]),

@@ -40,7 +40,8 @@ from moth.accuracy import JAC_EVERY
 from moth.controller.task import Plan, Task
 from moth.engine.integrate import rollout
 
-__all__ = ["Planner", "cheap_losses", "fit", "gaussian_controls", "periodic_alpha", "replan_rng"]
+__all__ = ["Planner", "cheap_losses", "fit", "gaussian_controls", "periodic_alpha", "population",
+           "replan_rng"]
 
 
 class Planner:
@@ -62,6 +63,17 @@ class Planner:
         """The control for ``task``, or None if no candidate was usable."""
         raise NotImplementedError
 
+    def start(self, task: Task):
+        """What a population planner's re-plan starts from: ``(rng, bounds (4, 2), width (4,),
+        mean (4,))``, its random stream (:func:`replan_rng`), the box (inactive controls
+        [0, 0]), its widths, and the mean: the previous re-plan's control when the options
+        warm-start and there is one, else the box's centre."""
+        rng = replan_rng(self.seed, task.replan)
+        b = task.bounds
+        mean = self.previous if (self.options.warm_start and self.previous is not None) \
+            else b.mean(axis=1)
+        return rng, b, b[:, 1] - b[:, 0], mean
+
     def warm_start(self, control) -> None:
         """Warm-start the next re-plan from ``control`` (4,), as if the previous re-plan had
         chosen it (for re-plans from states of another flight; a no-op for a planner
@@ -82,6 +94,16 @@ def cheap_losses(task: Task, u: np.ndarray, steps: int):
     end = rollout(task.state, u, task.horizon, task.model, steps=int(steps),
                   jac_every=min(JAC_EVERY, int(steps)))
     return task.loss(end), end
+
+
+def population(rng, mean, std, n: int, task: Task, steps: int):
+    """One population: n Gaussian controls around ``mean`` (:func:`gaussian_controls`; the
+    mean itself the first of them) and their losses by :func:`cheap_losses` at ``steps``.
+    Returns ``(u (n, 4), losses (n,), finite (n,) bool)``."""
+    u = gaussian_controls(rng, mean, std, n, task)
+    u[0] = mean
+    losses, _ = cheap_losses(task, u, steps)
+    return u, losses, np.isfinite(losses)
 
 
 def periodic_alpha(task: Task) -> bool:
