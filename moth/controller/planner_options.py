@@ -27,6 +27,7 @@ ValueError: controller.planner_options: unknown option(s) ['iteration'] for plan
 from __future__ import annotations
 
 import dataclasses
+from typing import ClassVar
 
 from moth import validate
 
@@ -36,22 +37,38 @@ __all__ = ["OPTIONS", "CEMOptions", "MPPIOptions", "RandomSamplingOptions", "pla
 ITERATIONS_MAX = 1000
 
 
-def _steps(name, v):
-    return validate.integer(name, v, low=1, high=10_000)
+class _Options:
+    """What every options type shares: each field checked by its rule in ``_RULES``
+    (``("number", low, high, low_open)``, ``("integer", low, high)`` or ``("flag",)``), and
+    :meth:`as_dict`."""
+
+    _RULES: ClassVar[dict] = {}
+
+    def __post_init__(self):
+        for name, rule in self._RULES.items():
+            where, value = f"controller.planner_options.{name}", getattr(self, name)
+            if rule[0] == "number":
+                value = validate.number(where, value, low=rule[1], high=rule[2],
+                                        low_open=rule[3])
+            elif rule[0] == "integer":
+                value = validate.integer(where, value, low=rule[1], high=rule[2])
+            else:
+                value = _flag(where, value)
+            object.__setattr__(self, name, value)
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
 
 
 @dataclasses.dataclass(frozen=True)
-class RandomSamplingOptions:
+class RandomSamplingOptions(_Options):
     """The paper's planner has no options of its own: ``controller.samples`` controls drawn
     uniformly in the box, the best chosen by the certified selection (its tiers are
     ``controller.screen_steps``, ``controller.mid_steps``)."""
 
-    def as_dict(self) -> dict:
-        return {}
-
 
 @dataclasses.dataclass(frozen=True)
-class CEMOptions:
+class CEMOptions(_Options):
     """The cross-entropy method over constant controls.
 
     Attributes
@@ -79,25 +96,14 @@ class CEMOptions:
     min_std: float = 0.01
     warm_start: bool = True
 
-    def __post_init__(self):
-        n = "controller.planner_options"
-        object.__setattr__(self, "eval_steps", _steps(f"{n}.eval_steps", self.eval_steps))
-        object.__setattr__(self, "init_std", validate.number(f"{n}.init_std", self.init_std, low=0,
-                                                             high=10, low_open=True))
-        object.__setattr__(self, "elite_fraction", validate.number(
-            f"{n}.elite_fraction", self.elite_fraction, low=0, high=1, low_open=True))
-        object.__setattr__(self, "iterations", validate.integer(f"{n}.iterations", self.iterations,
-                                                                low=1, high=ITERATIONS_MAX))
-        object.__setattr__(self, "min_std", validate.number(f"{n}.min_std", self.min_std, low=0,
-                                                            high=10))
-        object.__setattr__(self, "warm_start", _flag(f"{n}.warm_start", self.warm_start))
-
-    def as_dict(self) -> dict:
-        return dataclasses.asdict(self)
+    _RULES: ClassVar[dict] = {"eval_steps": ("integer", 1, 10_000), "init_std": ("number", 0, 10, True),
+              "elite_fraction": ("number", 0, 1, True),
+              "iterations": ("integer", 1, ITERATIONS_MAX), "min_std": ("number", 0, 10, False),
+              "warm_start": ("flag",)}
 
 
 @dataclasses.dataclass(frozen=True)
-class MPPIOptions:
+class MPPIOptions(_Options):
     """Model-predictive path integral control over constant controls.
 
     Attributes
@@ -123,19 +129,9 @@ class MPPIOptions:
     iterations: int = 5
     warm_start: bool = True
 
-    def __post_init__(self):
-        n = "controller.planner_options"
-        object.__setattr__(self, "eval_steps", _steps(f"{n}.eval_steps", self.eval_steps))
-        object.__setattr__(self, "noise", validate.number(f"{n}.noise", self.noise, low=0, high=10,
-                                                          low_open=True))
-        object.__setattr__(self, "temperature", validate.number(
-            f"{n}.temperature", self.temperature, low=0, high=1e6, low_open=True))
-        object.__setattr__(self, "iterations", validate.integer(f"{n}.iterations", self.iterations,
-                                                                low=1, high=ITERATIONS_MAX))
-        object.__setattr__(self, "warm_start", _flag(f"{n}.warm_start", self.warm_start))
-
-    def as_dict(self) -> dict:
-        return dataclasses.asdict(self)
+    _RULES: ClassVar[dict] = {"eval_steps": ("integer", 1, 10_000), "noise": ("number", 0, 10, True),
+              "temperature": ("number", 0, 1e6, True),
+              "iterations": ("integer", 1, ITERATIONS_MAX), "warm_start": ("flag",)}
 
 
 def _flag(name, v) -> bool:
