@@ -290,3 +290,23 @@ def test_fig3_log_axis_only_when_values_spread_over_a_decade(tmp_path, monkeypat
     made[-1].canvas.draw()
     labels = [t.get_text() for t in te_ax.get_yticklabels() if t.get_text()]
     assert labels and not any("times" in x or "$" in x for x in labels)
+
+
+def test_a_reports_fig3_and_boxes_name_the_configuration(tmp_path, monkeypatch):
+    """Fig. 3 and the every-metric figure of a report carry the study's configuration in their
+    title (a kappa = 46000 variant is not shown as plain paper-2022)."""
+    from moth.configuration import configuration
+    from moth.study import figures, report
+    from moth.study.design import paper_design
+    from moth.study.sweep import run_sweep
+
+    titles = {}
+    real = figures.save_figure
+    monkeypatch.setattr(figures, "save_figure", lambda fig, path, dpi: (
+        titles.__setitem__(pathlib.Path(path).name, fig.get_suptitle()), real(fig, path, dpi))[1])
+    base = configuration("paper-2022", samples=20, kappa=46000.0)
+    run_sweep(tmp_path / "s", paper_design(base, runs=1, duration=0.01), workers=1,
+              progress=False)
+    report.write_report(tmp_path / "s")
+    assert titles["fig3.png"] == titles["boxes.png"] == (
+        "configuration paper-2022+changes (samples=20, kappa=46000)")

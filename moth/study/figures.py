@@ -101,7 +101,7 @@ def _boxes(ax, df, value, letters, title, ylabel, cells=None):
     return log
 
 
-def metric_boxes(df, panels, path, cells=None) -> pathlib.Path | None:
+def metric_boxes(df, panels, path, cells=None, title: str = "") -> pathlib.Path | None:
     """Every metric in a panel of its own: one box per cell with letters (the report of any
     design).
 
@@ -114,6 +114,8 @@ def metric_boxes(df, panels, path, cells=None) -> pathlib.Path | None:
     path : where to write the PNG.
     cells : sequence of str, optional
         The cells' order (default the table's).
+    title : str, optional
+        The figure's title (the report names the configuration).
 
     Returns
     -------
@@ -138,12 +140,14 @@ def metric_boxes(df, panels, path, cells=None) -> pathlib.Path | None:
         _boxes(ax, df, m.name, let, m.name, m.axis, cells)
     for ax in list(axes.flat)[len(panels):]:
         ax.remove()
+    if title:
+        fig.suptitle(title, fontsize=11)
     save_figure(fig, path, 100)
     return path
 
 
 def fig3(df, letters_te: dict, letters_cot: dict, path,
-         te="tracking_error_mean", cot="cost_of_transport_mean") -> pathlib.Path:
+         te="tracking_error_mean", cot="cost_of_transport_mean", title: str = "") -> pathlib.Path:
     """Fig. 3: (a) tracking error, (b) cost of transport, one box per group with letters.
 
     Each panel is on a log axis when its values spread over more than a decade
@@ -156,6 +160,7 @@ def fig3(df, letters_te: dict, letters_cot: dict, path,
     letters_te, letters_cot : dict cell → letters (:func:`moth.study.stats.letters`).
     path : where to write the PNG.
     te, cot : the columns to plot (per-flight means by default).
+    title : the figure's title, optional (the report names the configuration).
     """
     from matplotlib.figure import Figure
 
@@ -167,6 +172,8 @@ def fig3(df, letters_te: dict, letters_cot: dict, path,
     which = "mean" if cot.endswith("_mean") else "median" if cot.endswith("_median") else cot
     _boxes(axes[1], df, cot, letters_cot, f"(b) cost of transport ({which} per flight)",
            "cost of transport (dimensionless)")
+    if title:
+        fig.suptitle(title, fontsize=11)
     path = pathlib.Path(path)
     save_figure(fig, path, 120)
     return path
@@ -235,6 +242,7 @@ def fig3_compare(studies, path, te="tracking_error_mean",
         Per study: its name, its flight table (complete flights) and letters as in :func:`fig3`.
     path : where to write the PNG.
     te, cot : the columns to plot (per-flight means by default).
+    title : the figure's title, optional (the report names the configuration).
     """
     from matplotlib.figure import Figure
 

@@ -298,12 +298,14 @@ def _figures(st: _Study, d: pathlib.Path, definition: str) -> tuple:
     import shutil
 
     from moth.flight import load_flight
+    from moth.plots import label_parts
     from moth.study import figures
 
     an, ok = st.an, st.ok
+    named = f"configuration {label_parts(st.design.base)[0]}"
     figs = {"boxes": figures.metric_boxes(
         ok, [(metric_table.metric(k), m["letters"]) for k, m in an["metrics"].items()],
-        d / "boxes.png", st.design.names)}
+        d / "boxes.png", st.design.names, title=named)}
     md = ["## Figures", ""]
     if figs["boxes"] is not None:
         md += ["![Every metric per cell](boxes.png)", "",
@@ -318,7 +320,7 @@ def _figures(st: _Study, d: pathlib.Path, definition: str) -> tuple:
     paper_ok = ok[ok["cell"].astype(str).isin(GROUPS)]
     figs["fig3"] = figures.fig3(paper_ok, pan["metrics"].get(te, {}).get("letters", {}),
                                 pan["metrics"].get(cot, {}).get("letters", {}), d / "fig3.png",
-                                te=te, cot=cot)
+                                te=te, cot=cot, title=named)
     md += ["![Fig. 3](fig3.png)", "",
            (f"Fig. 3 (this study): per-flight `{te}` (a) and `{cot}` (b; a log axis where the "
             "values spread over more than a decade), regular abdomen left, reduced right; "
