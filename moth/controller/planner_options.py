@@ -31,13 +31,14 @@ from typing import ClassVar
 
 from moth import validate
 
-__all__ = ["OPTIONS", "CEMOptions", "MPPIOptions", "RandomSamplingOptions", "planner_options"]
+__all__ = ["OPTIONS", "CEMOptions", "MPPIOptions", "PlannerOptions", "RandomSamplingOptions",
+           "planner_options"]
 
 #: Most iterations a population planner may take per re-plan.
 ITERATIONS_MAX = 1000
 
 
-class _Options:
+class PlannerOptions:
     """What every options type shares: each field checked by its rule in ``_RULES``
     (``("number", low, high, low_open)``, ``("integer", low, high)`` or ``("flag",)``), and
     :meth:`as_dict`."""
@@ -61,14 +62,14 @@ class _Options:
 
 
 @dataclasses.dataclass(frozen=True)
-class RandomSamplingOptions(_Options):
+class RandomSamplingOptions(PlannerOptions):
     """The paper's planner has no options of its own: ``controller.samples`` controls drawn
     uniformly in the box, the best chosen by the certified selection (its tiers are
     ``controller.screen_steps``, ``controller.mid_steps``)."""
 
 
 @dataclasses.dataclass(frozen=True)
-class CEMOptions(_Options):
+class CEMOptions(PlannerOptions):
     """The cross-entropy method over constant controls.
 
     Attributes
@@ -103,7 +104,7 @@ class CEMOptions(_Options):
 
 
 @dataclasses.dataclass(frozen=True)
-class MPPIOptions(_Options):
+class MPPIOptions(PlannerOptions):
     """Model-predictive path integral control over constant controls.
 
     Attributes
