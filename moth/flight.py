@@ -46,7 +46,7 @@ from moth.model import Params
 from moth.model import params as make_params
 
 __all__ = ["FORMAT", "Flight", "from_xarray", "load_flight",
-           "recorded_configuration", "save_flight"]
+           "recorded_configuration", "recorded_settings", "save_flight"]
 
 #: Version of the result-file layout written by :func:`save_flight`.
 FORMAT = 2
@@ -93,10 +93,14 @@ class Flight:
     refined : (n,) int — samples of the re-plan integrated at the accurate setting.
     tracking_error, work, cost_of_transport : (n,) — metrics per interval
         (1, erg, 1).
-    params : Params — the parameters integrated (the configuration's model).
-    settings : dict — duration and the controller's settings, flat (as files record them).
+    params : Params — the parameters integrated: ``config.model`` (derived when not given;
+        refused if it differs).
+    settings : dict — duration and the controller's settings, flat, as files record them
+        (:func:`recorded_settings` of the configuration and the duration when not given).
     seed : int; wall_time : s; complete : bool.
-    config : moth.configuration.Configuration — everything that decided the flight.
+    config : moth.configuration.Configuration — everything that decided the flight (rebuilt
+        from ``params`` and ``settings`` for files recorded without one).
+    duration : float — the flight time asked for [s] (``settings["duration"]`` when not given).
     planner_loss : (n,) — the planner's own estimate of the loss of its chosen control
         (``loss`` is the accurate one; the two are equal for the certified random sampling).
         Files without it: ``loss``.
@@ -115,19 +119,37 @@ class Flight:
     tracking_error: np.ndarray
     work: np.ndarray
     cost_of_transport: np.ndarray
-    params: Params
-    settings: dict
-    seed: int
+    params: Params = None
+    settings: dict = None
+    seed: int = 0
     wall_time: float = 0.0
     complete: bool = True
     config: object = None
+    duration: float = None
     planner_loss: np.ndarray = None
     rollouts: np.ndarray = None
     _summary: dict = dataclasses.field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self):
+        # one source of truth: the configuration, the duration and the seed, and the arrays;
+        # the parameters and the flat settings follow from them (files before configurations
+        # give the other way round: their configuration is rebuilt from what they record)
         if self.config is None:
+            if self.params is None or self.settings is None:
+                raise ValueError("flight: expected a configuration (config=...) or the "
+                                 "parameters and settings of a file without one")
             self.config = recorded_configuration(self.params, self.settings, self.states)
+        if self.params is None:
+            self.params = self.config.model
+        elif self.params != self.config.model:
+            raise ValueError("flight: params differ from the configuration's model; give the "
+                             "configuration alone (params are config.model)")
+        if self.settings is None:
+            if self.duration is None:
+                raise ValueError("flight: expected the duration with a configuration")
+            self.settings = recorded_settings(self.config, self.duration)
+        if self.duration is None:
+            self.duration = float(self.settings.get("duration", math.nan))
         if self.planner_loss is None:
             self.planner_loss = np.array(self.loss, dtype=np.float64, copy=True)
         if self.rollouts is None:
@@ -315,6 +337,18 @@ def _settings_from_attrs(attrs: dict) -> dict:
             else:
                 out[name] = _py(value)
     return out
+
+
+def recorded_settings(config, duration: float) -> dict:
+    """The flat settings a result file records (``setting_*``) of a flight of ``config`` and
+    ``duration`` [s]: the duration, the controller's settings (a tier of 0 steps as -1, as
+    files always have), the control box flown and the planner with its options."""
+    s = config.controller
+    return {"duration": duration, "samples": s.samples, "horizon": s.horizon,
+            "execute": s.execute, "screen_steps": s.screen_steps or -1,
+            "mid_steps": s.mid_steps or -1, "tol": float(s.tol), "weights": s.weight_dict,
+            "box": config.control_box.as_dict(), "planner": s.planner,
+            "planner_options": s.planner_dict}
 
 
 def recorded_configuration(params: Params, settings: dict, states=None):

@@ -195,3 +195,27 @@ def test_moth_fly_computes_the_metrics_once(tmp_path, monkeypatch):
     assert cli.main(["fly", "--duration", "0.01", "--samples", "20", "--no-progress",
                      "--out", str(tmp_path / "f.nc")]) == 0
     assert len(calls) == 1
+
+
+def test_a_flight_has_one_source_of_truth_its_configuration():
+    """The parameters and the flat settings of a flight follow from its configuration and
+    duration; parameters that contradict the configuration are refused."""
+    import dataclasses
+
+    import pytest
+
+    from moth.configuration import configuration
+    from moth.controller.tracker import fly
+    from moth.flight import Flight, recorded_settings
+
+    c = configuration("code-2020", samples=20, abdomen="reduced")
+    f = fly(c, duration=0.01, seed=3)
+    assert f.params == c.model and f.settings == recorded_settings(c, 0.01)
+    assert f.duration == 0.01
+    arrays = {k: getattr(f, k) for k in ("times", "states", "controls", "predicted", "goal",
+                                          "loss", "diverged", "refined", "tracking_error",
+                                          "work", "cost_of_transport")}
+    g = Flight(**arrays, config=c, duration=0.01, seed=3)
+    assert g.params == f.params and g.settings == f.settings
+    with pytest.raises(ValueError, match="params differ from the configuration's model"):
+        Flight(**arrays, config=c, duration=0.01, params=dataclasses.replace(c.model, kappa=1.0))

@@ -59,7 +59,7 @@ from moth.engine.integrate import rollout
 from moth.flight import Flight
 from moth.model import Params
 
-__all__ = ["FlightError", "check_dynamics", "fly", "plant_step", "settings_of"]
+__all__ = ["FlightError", "check_dynamics", "fly", "plant_step"]
 
 
 #: Whether this process has flown a re-plan (its compiled kernels are then in memory).
@@ -165,7 +165,7 @@ def fly(config: Configuration | str | None = None, duration: float = 10.0, seed:
                       tracking_error=metrics.tracking_error(end, goals[:k], model.body_length),
                       work=w, cost_of_transport=metrics.cost_of_transport(w, start, end, model.m1,
                                                                          model.g),
-                      params=model, settings=settings_of(config, duration), seed=seed,
+                      duration=duration, seed=seed,
                       wall_time=time.perf_counter() - t0, complete=complete, config=config,
                       planner_loss=estimates[:k], rollouts=rollouts[:k])
 
@@ -272,14 +272,3 @@ def _finite_dynamics(params, y, u, step: float) -> bool:
             return bool(np.isfinite(rollout(y, u, step, params, steps=1)).all())
     except (ArithmeticError, SystemError, ValueError):  # the compiled batch raises on 0/0 pivots
         return False
-
-
-def settings_of(config: Configuration, duration: float) -> dict:
-    """The flat settings a result file records (``setting_*``): duration, the controller's
-    settings (a tier of 0 steps as -1, as files always have) and the control box flown."""
-    s = config.controller
-    return {"duration": duration, "samples": s.samples, "horizon": s.horizon,
-            "execute": s.execute, "screen_steps": s.screen_steps or -1,
-            "mid_steps": s.mid_steps or -1, "tol": float(s.tol), "weights": s.weight_dict,
-            "box": config.control_box.as_dict(), "planner": s.planner,
-            "planner_options": s.planner_dict}
