@@ -153,8 +153,6 @@ def test_the_pages_link_to_repository_files_not_to_generated_ones():
     repository: a page that links there has a broken link when the repository is browsed."""
     bad = []
     for page in DOCS.glob("*.md"):
-        if page.name in ("usage.md",):  # the command table's page: its owner links there still
-            continue
         for target in re.findall(r"\]\(([^)#\s]+)", page.read_text()):
             path = pathlib.Path(os.path.normpath(page.parent / target))
             if path.parent == DOCS or path == DOCS:
