@@ -46,6 +46,7 @@ Samples are integrated independently, so the flight is identical at any thread c
 from __future__ import annotations
 
 import dataclasses
+import sys
 import time
 
 import numpy as np
@@ -180,8 +181,6 @@ def fly(config: Configuration | str | None = None, duration: float = 10.0, seed:
                 # the bar (and its ETA) starts once the kernels are compiled or loaded
                 bar = make_progress(n, config.group, unit="replan", enabled=progress, initial=k)
             elif bar is None:
-                import sys
-
                 print("moth: compiling the flight kernels (first run only; later runs load them "
                       "from the cache in seconds)...", file=sys.stderr, flush=True)
             task = Task(replan=k, state=y, goal=goals[k], weights=w, box=box, horizon=s.horizon,
