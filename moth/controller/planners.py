@@ -32,7 +32,8 @@ __all__ = ["PLANNERS", "make_planner"]
 
 #: The planners by name (the names of :data:`moth.controller.planner_options.OPTIONS`).
 PLANNERS = {p.name: p for p in (RandomSampling, CrossEntropy, MPPI)}
-assert set(PLANNERS) == set(OPTIONS)
+if set(PLANNERS) != set(OPTIONS):  # a planner without options, or options without a planner
+    raise ImportError(f"planners {sorted(PLANNERS)} and their options {sorted(OPTIONS)} differ")
 
 
 def make_planner(config, seed: int) -> Planner:
