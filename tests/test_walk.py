@@ -249,3 +249,46 @@ def test_point_statistics_on_a_table():
     assert st["te_ratio_usr_far"][0] == pytest.approx(4.0)
     assert st["cot_ratio_fa"][0] == pytest.approx(3.0)
     assert st["spin_share"][0] == 0.5
+
+
+def test_walk_in_progress_is_reported_by_its_flown_points(walked, tmp_path, capsys):
+    _, w = walked
+    assert cli.main(["report", str(w)]) == 0
+    whole = json.loads((w / "report.json").read_text())
+    part = tmp_path / "part"
+    shutil.copytree(w / "points", part / "points")
+    shutil.copyfile(w / "walk.json", part / "walk.json")
+    shutil.rmtree(part / "points" / "alone-2-spring")  # not started
+    gone = sorted((part / "points" / "end" / "flights").rglob("run-*.nc"))[:3]
+    for f in gone:  # under way
+        f.unlink()
+    assert cli.main(["report", str(part)]) == 0
+    rep = json.loads((part / "report.json").read_text())
+    assert rep["pending"] == {"alone-2-spring": {"flights": 0, "expected": 8},
+                              "end": {"flights": 5, "expected": 8}}
+    # the flown points read as in the finished walk's report, number for number
+    assert set(rep["points"]) == {"start", "alone-1-initial-velocities"}
+    for label, point in rep["points"].items():
+        assert point == whole["points"][label]
+    for key, row in rep["turns"].items():
+        assert row["b"] is None and row["a"] == whole["turns"][key]["a"]
+        assert not any(t.startswith("spring") for t in row["alone"] + row["path"])
+    text = (part / "report.md").read_text()
+    assert "(in progress)" in text and "2 of 4 points flown, 21 of 32 flights" in text
+    assert "| `alone-2-spring` | alone | spring | 0 of 8: not yet flown |" in text
+    assert "| `end` | end | initial velocities, spring | 5 of 8: not yet flown |" in text
+    assert "→ not yet flown |" in text
+    assert (part / "walk.png").stat().st_size > 0
+    # the committed form of a walk in progress recomputes to the same report
+    c = tmp_path / "committed"
+    c.mkdir()
+    for f in ("walk.json", "flights.csv"):
+        shutil.copyfile(part / f, c / f)
+    assert cli.main(["report", str(c), "--replace"]) == 0
+    assert json.loads((c / "report.json").read_text()) == rep
+    # no flight anywhere: said
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    shutil.copyfile(w / "walk.json", empty / "walk.json")
+    assert cli.main(["report", str(empty)]) == 2
+    assert "no flights for point start" in capsys.readouterr().err

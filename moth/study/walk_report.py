@@ -20,6 +20,11 @@ numbers. Statistics are taken over complete flights, as the claims are.
 
 ``flights.csv`` of a walk holds every point's flights with a ``point`` column; with it and
 ``walk.json`` the report recomputes without the flight files (a committed walk).
+
+A walk still flying can be reported: a point is analysed once all its flights are there
+(:func:`flown`); the others are listed with their count and left out of the verdicts, the
+statistics, the figure and the turns (the path's turns stop at its first point not yet
+flown). ``report.json`` then names them under ``pending``.
 """
 
 from __future__ import annotations
@@ -36,8 +41,8 @@ from moth.study import claims as paper_claims
 from moth.study import stats
 from moth.study.records import portable_command
 
-__all__ = ["STATISTICS", "WALK_FILES", "is_walk", "point_statistics", "turns", "walk_tables",
-           "write_walk_report"]
+__all__ = ["STATISTICS", "WALK_FILES", "flown", "is_walk", "point_statistics", "turns",
+           "walk_tables", "write_walk_report"]
 
 #: The statistics along the walk: key → (label, short label, what the claims expect, log scale).
 STATISTICS = {
@@ -99,20 +104,29 @@ def walk_tables(folder) -> tuple:
     combined, csv = folder / "flights.csv", None
     from moth.study.paths import study_path
 
+    flights = {p.label: study_path(study_path(folder, *p.folder.split("/"), kind="folder",
+                                              what="a walk's point"), "flights", kind="folder")
+               for p in plan.points}
+    flying = any(f.is_dir() for f in flights.values())  # a walk being flown, not a committed one
     for p in plan.points:
-        sub = study_path(folder, *p.folder.split("/"), kind="folder", what="a walk's point")
-        if study_path(sub, "flights", kind="folder").is_dir():
-            tables[p.label] = stats.flight_table(sub, designs[p.label])
+        if flights[p.label].is_dir():
+            tables[p.label] = stats.flight_table(flights[p.label].parent, designs[p.label])
             continue
         if csv is None:
             combined = study_path(folder, "flights.csv", what="the walk's flight table")
             if not combined.is_file():
-                raise FileNotFoundError(f"{sub / 'flights'} does not exist and there is no "
+                if flying:  # not started yet
+                    tables[p.label] = _no_flights()
+                    continue
+                raise FileNotFoundError(f"{flights[p.label]} does not exist and there is no "
                                         f"{combined}: no flights for point {p.label}")
             csv = pd.read_csv(combined, dtype={"seed": str, "cell": str, "point": str})
             if "point" not in csv.columns:
                 raise ValueError(f"{combined}: no column 'point'; expected a walk's flights.csv")
         rows = csv[csv["point"] == p.label].drop(columns=["point"])
+        if rows.empty:  # a walk in progress, reported before this point was flown
+            tables[p.label] = _no_flights()
+            continue
         with tempfile.TemporaryDirectory() as tmp:
             path = pathlib.Path(tmp) / "flights.csv"
             rows.to_csv(path, index=False)
@@ -122,6 +136,25 @@ def walk_tables(folder) -> tuple:
                 raise ValueError(f"{combined} (point {p.label}): "
                                  f"{str(exc).removeprefix(str(path) + ': ')}") from None
     return record, plan, tables, csv is not None
+
+
+def _no_flights():
+    import pandas as pd
+
+    return pd.DataFrame([], columns=stats.columns())
+
+
+def expected_flights(design) -> int:
+    """How many flights a point's design holds (cells × runs)."""
+    return len(design.cells) * design.runs
+
+
+def flown(record, plan, tables) -> dict:
+    """Per point label: ``(flights there, flights of its design)``; a point is flown, and
+    analysed, when the two are equal."""
+    designs = _designs(record, plan)
+    return {p.label: (len(tables[p.label]), expected_flights(designs[p.label]))
+            for p in plan.points}
 
 
 def _complete(df):
@@ -203,9 +236,13 @@ def _short(row) -> str:
 
 
 def _analyse(plan, tables, record, alpha) -> dict:
+    """The claims and statistics of every flown point (:func:`flown`)."""
     duration = float(record["scale"]["duration"])
+    count = flown(record, plan, tables)
     out = {}
     for p in plan.points:
+        if count[p.label][0] != count[p.label][1]:
+            continue
         df = tables[p.label]
         an = paper_claims.paper_analysis(df, alpha)
         rows = paper_claims.claims(an, alpha, duration)
@@ -245,7 +282,8 @@ def _figure(plan, res, path) -> pathlib.Path:
     for r, (key, (_, label, expect, log)) in enumerate(STATISTICS.items()):
         for c, (pts, title, names) in enumerate(columns):
             ax = axes[r, c]
-            st = np.array([res[p]["statistics"][key] for p in pts], float).reshape(-1, 3)
+            st = np.array([res[p]["statistics"][key] if p in res else (math.nan,) * 3
+                           for p in pts], float).reshape(-1, 3)
             est, lo, hi = st.T
             x = np.arange(len(pts))
             ok = np.isfinite(est)
@@ -263,7 +301,8 @@ def _figure(plan, res, path) -> pathlib.Path:
             if key == "spin_share":
                 ax.set_ylim(-0.05, 1.05)
             ax.set_xticks(x)
-            ax.set_xticklabels([names[p] for p in pts], rotation=30, ha="right", fontsize=8)
+            ax.set_xticklabels([names[p] + ("" if p in res else "\n(not yet flown)") for p in pts],
+                               rotation=30, ha="right", fontsize=8)
             ax.set_xlim(-0.5, len(pts) - 0.5)
             plain_ticks(ax)
             if c == 0:
@@ -283,39 +322,63 @@ def turns(plan, res) -> dict:
     def verdicts(label):
         return {c["key"]: c["verdict"] for c in res[label]["claims"]}
 
+    if "start" not in res:
+        return {}
     start = verdicts("start")
+    # the path as far as it is flown
+    path = list(plan.path[:next((k for k, lab in enumerate(plan.path) if lab not in res),
+                                len(plan.path))])
     out = {}
     for key in start:
         alone = [f"{s.name}: {verdicts(lab)[key]}" for lab, s in zip(plan.alone, plan.steps)
-                 if verdicts(lab)[key] != start[key]]
-        path = [f"{plan.steps[k - 1].name}: {verdicts(plan.path[k - 1])[key]} → "
-                f"{verdicts(plan.path[k])[key]}" for k in range(1, len(plan.path))
-                if verdicts(plan.path[k])[key] != verdicts(plan.path[k - 1])[key]]
-        out[key] = {"a": start[key], "b": verdicts("end")[key], "alone": alone, "path": path}
+                 if lab in res and verdicts(lab)[key] != start[key]]
+        changes = [f"{plan.steps[k - 1].name}: {verdicts(path[k - 1])[key]} → "
+                   f"{verdicts(path[k])[key]}" for k in range(1, len(path))
+                   if verdicts(path[k])[key] != verdicts(path[k - 1])[key]]
+        out[key] = {"a": start[key], "b": verdicts("end")[key] if "end" in res else None,
+                    "alone": alone, "path": changes}
     return out
 
 
-def _markdown(record, plan, res, tables) -> str:
+def _markdown(record, plan, res, count) -> str:
     sc = record["scale"]
-    lines = [f"# Walk from {markdown.code(plan.a.name)} to {markdown.code(plan.b.name)}", "",
+    pending = [p.label for p in plan.points if p.label not in res]
+    lines = [f"# Walk from {markdown.code(plan.a.name)} to {markdown.code(plan.b.name)}"
+             + (" (in progress)" if pending else ""), "",
              (f"The paper's eight groups flown at every point of the walk from {markdown.code(plan.a.name)} to "
              f"{markdown.code(plan.b.name)} (`moth walk`, docs/decisions.md §D19): {sc['runs']} runs per group "
              f"× {sc['duration']} s × {sc['samples']} samples, study seed {sc['seed']}; every "
              "point with the same seeds, so its endpoints are the studies of the two "
-             "configurations flown directly, flight for flight."), "", "## Steps", "",
-             "| step | name | fields (A → B) |", "| --- | --- | --- |"]
+             "configurations flown directly, flight for flight."), ""]
+    if pending:
+        there = sum(n for n, _ in count.values())
+        total = sum(m for _, m in count.values())
+        lines += [(f"**In progress:** {len(plan.points) - len(pending)} of {len(plan.points)} "
+                   f"points flown, {there} of {total} flights. A point is analysed once all its "
+                   "flights are there; the others (" + ", ".join(markdown.code(x) for x in pending)
+                   + ") are listed, not analysed, and the path's turns stop at its first point "
+                   "not yet flown. The walk's command resumes it; report it again then."), ""]
+    lines += ["## Steps", "", "| step | name | fields (A → B) |", "| --- | --- | --- |"]
     lines += [f"| {i} | {s.name} | {markdown.text(s.describe())} |"
               for i, s in enumerate(plan.steps, 1)]
     lines += ["", "## Points", "", "| point | kind | steps set as in B | flights (complete) |",
               "| --- | --- | --- | --- |"]
-    lines += [f"| `{p.label}` | {p.kind} | {', '.join(p.steps) or '—'} | "
-              f"{res[p.label]['flights']} ({res[p.label]['complete']}) |" for p in plan.points]
+    for p in plan.points:
+        n, m = count[p.label]
+        there = (f"{res[p.label]['flights']} ({res[p.label]['complete']})" if p.label in res
+                 else f"{n} of {m}: not yet flown")
+        lines.append(f"| `{p.label}` | {p.kind} | {', '.join(p.steps) or '—'} | {there} |")
+    if not res:
+        return "\n".join(lines + [""])
     keys = [c["key"] for c in next(iter(res.values()))["claims"]]
     for title, pts in (("each step alone", ["start", *plan.alone]),
                        ("the cumulative path", list(plan.path))):
         lines += ["", f"## Verdicts: {title}", "",
                   "| point | " + " | ".join(keys) + " |", "| --- |" + " --- |" * len(keys)]
         for p in pts:
+            if p not in res:
+                lines.append(f"| `{p}` (not yet flown) |" + " — |" * len(keys))
+                continue
             v = {c["key"]: c["verdict"] for c in res[p]["claims"]}
             lines.append(f"| `{p}` | " + " | ".join(v[k] for k in keys) + " |")
     lines += ["", "## The statistics along the walk (95 % confidence intervals)", "",
@@ -323,6 +386,9 @@ def _markdown(record, plan, res, tables) -> str:
               "| --- |" + " --- |" * len(STATISTICS)]
     for p in ["start", *plan.alone, *[x for x in plan.path if x not in plan.alone
                                       and x != "start"]]:
+        if p not in res:
+            lines.append(f"| `{p}` (not yet flown) |" + " — |" * len(STATISTICS))
+            continue
         lines.append(f"| `{p}` | " + " | ".join(_ci(res[p]["statistics"][k]) for k in STATISTICS)
                      + " |")
     lines += ["", "![The claims' statistics along the walk](walk.png)", "",
@@ -330,15 +396,26 @@ def _markdown(record, plan, res, tables) -> str:
               (f"A step turns a claim alone when the claim's verdict with that step alone differs "
               f"from its verdict at {markdown.code(plan.a.name)}; on the path when the verdict changes at "
               "that step of the cumulative path. Steps can interact: the two lists need not "
-              "agree."), "", ("| claim | verdict at A → at B | turned by a step alone | turned "
-              "on the path |"), "| --- | --- | --- | --- |"]
-    for key, row in turns(plan, res).items():
-        lines.append(f"| {key} | {row['a']} → {row['b']} | "
+              "agree.")
+              + (" Only flown points count: a step whose point is not yet flown turns nothing "
+                 "here." if pending else ""), ""]
+    rows = turns(plan, res)
+    if not rows:
+        lines += [f"Not yet known: `start` ({markdown.code(plan.a.name)}) is not flown yet.", ""]
+    else:
+        lines += [("| claim | verdict at A → at B | turned by a step alone | turned "
+                   "on the path |"), "| --- | --- | --- | --- |"]
+    for key, row in rows.items():
+        lines.append(f"| {key} | {row['a']} → {row['b'] or 'not yet flown'} | "
                      f"{'; '.join(row['alone']) or 'none'} | {'; '.join(row['path']) or 'none'} |")
     lines += ["",
               "## What each point found", ""]
     for p in plan.points:
         lines += [f"### `{p.label}`", ""]
+        if p.label not in res:
+            n, m = count[p.label]
+            lines += [f"Not yet flown: {n} of {m} flights.", ""]
+            continue
         lines += [f"- {c['claim']}: **{c['verdict']}** — {markdown.text(c['found'])}"
                   for c in res[p.label]["claims"]]
         lines.append("")
@@ -350,8 +427,21 @@ def _markdown(record, plan, res, tables) -> str:
     return "\n".join(lines)
 
 
+def _json(plan, res, count, alpha) -> dict:
+    out = {"alpha": alpha, "points": res, "turns": turns(plan, res)}
+    pending = {p.label: {"flights": count[p.label][0], "expected": count[p.label][1]}
+               for p in plan.points if p.label not in res}
+    if pending:  # a walk in progress (a finished walk's file has no such key)
+        out["pending"] = pending
+    return out
+
+
 def write_walk_report(folder, alpha: float = 0.05, out=None, replace: bool = False) -> pathlib.Path:
     """Write a walk's ``report.md``, ``walk.png``, ``report.json`` and ``flights.csv``.
+
+    A walk in progress gets the report of its flown points (module docstring); the points
+    not yet flown are listed with their counts, and ``report.json`` names them under
+    ``pending``.
 
     Parameters
     ----------
@@ -376,7 +466,11 @@ def write_walk_report(folder, alpha: float = 0.05, out=None, replace: bool = Fal
     target = pathlib.Path(out) if out is not None else folder
     elsewhere = target.resolve() != folder.resolve()
     inputs = [folder / "walk.json"] + ([folder / "flights.csv"] if from_table else [])
-    combined = pd.concat([t.assign(point=label) for label, t in tables.items()],
+    count = flown(record, plan, tables)
+    if not res and not any(n for n, _ in count.values()):
+        raise FileNotFoundError(f"{folder}: no point of this walk has a flight yet; "
+                                "`moth walk` with its command flies them")
+    combined = pd.concat([t.assign(point=label) for label, t in tables.items() if len(t)],
                          ignore_index=True)
     combined["cell"] = combined["cell"].astype(str)
     names = WALK_FILES + (("walk.json",) if elsewhere else ())
@@ -390,8 +484,8 @@ def write_walk_report(folder, alpha: float = 0.05, out=None, replace: bool = Fal
         atomic_write(stage / "flights.csv", lambda tmp: combined.to_csv(tmp, index=False))
         _figure(plan, res, stage / "walk.png")
         atomic_write(stage / "report.json", lambda tmp: pathlib.Path(tmp).write_text(
-            json.dumps({"alpha": alpha, "points": res, "turns": turns(plan, res)}, indent=2, sort_keys=True, default=float)
+            json.dumps(_json(plan, res, count, alpha), indent=2, sort_keys=True, default=float)
             + "\n", encoding="utf-8"))
         atomic_write(stage / "report.md", lambda tmp: pathlib.Path(tmp).write_text(
-            _markdown(record, plan, res, tables), encoding="utf-8"))
+            _markdown(record, plan, res, count), encoding="utf-8"))
     return target / "report.md"
