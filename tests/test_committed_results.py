@@ -210,7 +210,7 @@ WALKS = sorted(p.parent for p in RESULTS.glob("*/walk.json"))
 
 
 def test_there_are_committed_walks():
-    assert "walk-paper-2022-code-2020" in {p.name for p in WALKS}
+    assert {"walk-paper-2022-code-2020", "walk-paper-2022-code-2019"} <= {p.name for p in WALKS}
 
 
 @pytest.mark.parametrize("walk", WALKS, ids=lambda p: p.name)
@@ -227,3 +227,8 @@ def test_a_committed_walk_recomputes_from_its_walk_json_and_flights_csv(walk, tm
         json.loads((walk / "report.json").read_text())
     findings = (walk / "findings.md").read_text()
     assert "turn" in findings and "(report.md)" in findings
+    pending = json.loads((walk / "report.json").read_text()).get("pending", {})
+    # a walk committed while it flies says so, and names each point not yet flown
+    assert ("in progress" in findings) == bool(pending)
+    for label in pending:
+        assert f"`{label}`" in findings
