@@ -263,6 +263,7 @@ def test_walk_in_progress_is_reported_by_its_flown_points(walked, tmp_path, caps
     for f in gone:  # under way
         f.unlink()
     assert cli.main(["report", str(part)]) == 0
+    assert cli.main(["report", str(part)]) == 0  # again, in place, while it flies
     rep = json.loads((part / "report.json").read_text())
     assert rep["pending"] == {"alone-2-spring": {"flights": 0, "expected": 8},
                               "end": {"flights": 5, "expected": 8}}
@@ -286,9 +287,12 @@ def test_walk_in_progress_is_reported_by_its_flown_points(walked, tmp_path, caps
         shutil.copyfile(part / f, c / f)
     assert cli.main(["report", str(c), "--replace"]) == 0
     assert json.loads((c / "report.json").read_text()) == rep
-    # no flight anywhere: said
+    # no flight anywhere: said, for a committed walk and for one just started
     empty = tmp_path / "empty"
     empty.mkdir()
     shutil.copyfile(w / "walk.json", empty / "walk.json")
     assert cli.main(["report", str(empty)]) == 2
     assert "no flights for point start" in capsys.readouterr().err
+    (empty / "points" / "start").mkdir(parents=True)
+    assert cli.main(["report", str(empty)]) == 2
+    assert "no point of this walk has a flight yet" in capsys.readouterr().err

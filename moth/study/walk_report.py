@@ -88,10 +88,13 @@ def _designs(record, plan) -> dict:
 
 
 def walk_tables(folder) -> tuple:
-    """``(record, plan, {label: flight table}, read_table)`` of a walk folder: each point's
-    table from its flight files (``points/<label>/flights``), or else from the walk's
-    ``flights.csv`` (checked row by row against the point's design, as a study's);
-    ``read_table`` says whether that file was read (it is then an input)."""
+    """``(record, plan, {label: flight table}, read_table)`` of a walk folder.
+
+    A walk being flown (it has a ``points`` folder) is read from its flight files
+    (``points/<label>/flights``) alone: a point without them has no flight yet, whatever a
+    ``flights.csv`` of an earlier report says. A committed walk (no ``points`` folder) is
+    read from its ``flights.csv``, checked row by row against each point's design, as a
+    study's; ``read_table`` says whether that file was read (it is then an input)."""
     import pandas as pd
 
     from moth.study.walk import read_walk
@@ -107,17 +110,20 @@ def walk_tables(folder) -> tuple:
     flights = {p.label: study_path(study_path(folder, *p.folder.split("/"), kind="folder",
                                               what="a walk's point"), "flights", kind="folder")
                for p in plan.points}
-    flying = any(f.is_dir() for f in flights.values())  # a walk being flown, not a committed one
+    # a walk being flown (it has its points' folders), not a committed one: its flight files
+    # are its flights, and a point without them is not started (never read from a
+    # flights.csv an earlier report of it wrote)
+    flying = study_path(folder, "points", kind="folder").is_dir()
     for p in plan.points:
         if flights[p.label].is_dir():
             tables[p.label] = stats.flight_table(flights[p.label].parent, designs[p.label])
             continue
+        if flying:
+            tables[p.label] = _no_flights()
+            continue
         if csv is None:
             combined = study_path(folder, "flights.csv", what="the walk's flight table")
             if not combined.is_file():
-                if flying:  # not started yet
-                    tables[p.label] = _no_flights()
-                    continue
                 raise FileNotFoundError(f"{flights[p.label]} does not exist and there is no "
                                         f"{combined}: no flights for point {p.label}")
             csv = pd.read_csv(combined, dtype={"seed": str, "cell": str, "point": str})
@@ -288,8 +294,10 @@ def _figure(plan, res, path) -> pathlib.Path:
             x = np.arange(len(pts))
             ok = np.isfinite(est)
             if not ok.any():
-                ax.text(0.5, 0.5, "no value: too few flights", transform=ax.transAxes, ha="center",
-                        va="center", fontsize=8, wrap=True)
+                why = ("not yet flown" if not any(p in res for p in pts)
+                       else "no value: too few flights")
+                ax.text(0.5, 0.5, why, transform=ax.transAxes, ha="center", va="center",
+                        fontsize=8, wrap=True)
             ax.errorbar(x[ok], est[ok], yerr=[est[ok] - lo[ok], hi[ok] - est[ok]], fmt="o",
                         color="C0", capsize=3, label="estimate, 95 % CI")
             if c == 1:
