@@ -9,7 +9,8 @@ the authors' inertia term; tracking and hovering). At states of a short real fli
 each (not the measurement's), all 2500 samples are integrated at the accurate setting and
 the selection must pick the same winner; every cheap tier's loss interval must contain
 every sample's accurate loss. Four regimes the factors were not measured in (Paper II cells
-under the ±1e6 torque box) check the class rule out of sample.
+under the ±1e6 torque box) check the class rule out of sample. Three regimes of the walk
+``paper-2022`` → ``code-2019`` (the 2019 geometry on the paper's model) are checked too.
 """
 
 import numpy as np
@@ -26,7 +27,7 @@ from moth.engine.integrate import rollout
 #: Every regime the safety factors were measured in (moth.controller.safety.MEASURED) but the
 #: paper's sixteen, which tests/test_selection.py checks: code-2019's eight groups and every
 #: cell of the Paper II grid (both tasks), at states and controls the measurement did not use.
-REGIMES = {k: v for k, v in MEASURED.items() if not k.startswith("paper-2022")}
+REGIMES = {k: v for k, v in MEASURED.items() if not k.startswith(("paper-2022", "walk "))}
 #: Regimes the factors were not measured in: Paper II cells under the other source's ±1e6
 #: torque box (the class key is the model's rate alone, not its box), out of sample.
 REGIMES.update({
@@ -50,7 +51,29 @@ def _states(config, n=2):
 @pytest.mark.parametrize("regime", list(REGIMES))
 def test_certified_winner_and_intervals(regime):
     name, fields = REGIMES[regime]
-    config = configuration(name).with_fields(fields)
+    _check_certificate(configuration(name).with_fields(fields), regime)
+
+
+#: Regimes the walk paper-2022 → code-2019 makes and no source runs (``walk …`` in
+#: MEASURED): the 2019 geometry with the paper's spring and densities, under the ±1e6 box
+#: after the π/4 pose (path-3) and under the ±1e5 one (the geometry alone). Before they were
+#: measured, fs-reduced at path-3 failed here (an accurate loss below the 80-step tier's
+#: interval); three of the 24, at this test's own states and controls.
+WALK_REGIMES = [("path-3-geometry", "fs-reduced"), ("path-3-geometry", "ua-reduced"),
+                ("alone-3-geometry", "fa-reduced")]
+
+
+@pytest.mark.parametrize("point,group", WALK_REGIMES)
+def test_certified_winner_in_a_walks_unmeasured_regimes(point, group):
+    from moth.study.design import paper_design
+    from moth.study.walk import plan_walk
+
+    design = paper_design(plan_walk("paper-2022", "code-2019").point(point).config, runs=1,
+                          duration=1.0)
+    _check_certificate(design.cell(group).config, f"walk {point} {group} (unmeasured)")
+
+
+def _check_certificate(config, regime):
     model, s = config.model, config.controller
     w = weight_vector(s.weight_dict)
     for j, (y, g) in enumerate(_states(config)):

@@ -96,6 +96,20 @@ def _measured() -> dict:
     for s in (0.5, 2.0):
         out[f"code-2020 track s{s:g} authors-code"] = (
             "code-2020", {"length_scale": s, "box.preset": "authors-code"})
+    # Regimes that the walk paper-2022 → code-2019 makes and no source runs (docs/decisions.md
+    # §D19): code-2019's geometry (moth/configs/code-2019.toml) on the paper's model, alone
+    # (its point alone-3), after the ±1e6 torque box and the π/4 pose (path-3), and with
+    # code-2019's spring as well (path-6). Their reduced abdomen's underestimates at 40 and
+    # 80 steps exceeded the earlier ``any`` table (its certificate failed at a state of
+    # tests/test_certification_regimes.py), so they are measured.
+    geometry = {"params.a2": 1.7475, "params.L2": 1.7475, "params.b1": 0.507, "params.b2": 0.1295}
+    path = {"box.tau_abdo": [-1e6, 1e6], "params.theta0": math.pi / 4,
+            "params.phi0": 5 * math.pi / 4, "goal.theta": math.pi / 4}
+    for point, extra in (("alone-3", {}), ("path-3", path),
+                         ("path-6", {**path, "params.kappa": 29.3})):
+        for t, a in groups:
+            out[f"walk paper-2022 code-2019 {point} {t}-{a}"] = (
+                "paper-2022", {"treatment": t, "abdomen": a, **geometry, **extra})
     return out
 
 
@@ -109,7 +123,9 @@ RATE_MEASURED_MAX = 1.05e6
 #: ``python scripts/safety_factors.py --classes`` (6 states per regime of :data:`MEASURED`,
 #: 2500 controls each; the worst over the regimes whose rate the class covers). ``any`` is
 #: the worst over every regime, and never below the earlier all-regime measurement (four
-#: runs, the certification test's states included).
+#: runs, the certification test's states included); since 2026-12-20 it includes the 24
+#: regimes of the walk paper-2022 → code-2019 (``walk …`` in :data:`MEASURED`; rates 2.28e5
+#: and 9.36e5 1/s), which raised it at every step count.
 CLASSES = (
     StiffnessClass("rate<=1e4", 1e4, {
         4: (5.7, 9.6, 5.2, _INF, 527.6, 8940.6, 800.6, _INF),
@@ -148,16 +164,16 @@ CLASSES = (
         320: (1.1, 40.4, 0.0, _INF, 0.2, 41.5, 0.1, _INF),
     }),
     StiffnessClass("any", _INF, {
-        4: (14.8, 13.3, 21.3, _INF, 4010.1, 8940.6, 800.6, _INF),
-        5: (18.6, 17.0, 18.5, _INF, 4467.4, 944.4, 341.5, _INF),
-        6: (19.2, 20.7, 21.7, _INF, 491.9, 11319.8, 193.2, _INF),
-        8: (30.1, 25.5, 32.0, _INF, 308.2, 1863.8, 149.6, _INF),
-        10: (35.1, 31.4, 37.4, _INF, 335.3, 279.8, 78.4, _INF),
-        20: (54.3, 47.2, 101.8, _INF, 152.8, 116.8, 303.4, _INF),
-        40: (57.8, 77.5, 48.6, _INF, 131.5, 142.1, 74.8, _INF),
-        80: (85.7, 96.1, 23.6, _INF, 139.1, 181.5, 24.7, _INF),
-        160: (33.5, 116.3, 2.7, _INF, 57.8, 118.3, 2.6, _INF),
-        320: (3.2, 40.4, 0.3, _INF, 4.2, 41.5, 0.3, _INF),
+        4: (18.9, 13.3, 25.0, _INF, 4010.1, 8940.6, 2494.8, _INF),
+        5: (22.5, 17.5, 24.9, _INF, 71082.1, 11873.3, 525.2, _INF),
+        6: (24.1, 21.1, 34.9, _INF, 5194.2, 11319.8, 1577.1, _INF),
+        8: (30.1, 25.5, 32.0, _INF, 417.7, 35981.7, 319.4, _INF),
+        10: (35.1, 31.4, 42.2, _INF, 757.8, 639.2, 321.9, _INF),
+        20: (54.3, 48.5, 101.8, _INF, 310.5, 131.3, 459.8, _INF),
+        40: (80.2, 93.3, 180.9, _INF, 258.6, 178.3, 483.4, _INF),
+        80: (137.2, 96.1, 108.0, _INF, 417.5, 185.8, 167.0, _INF),
+        160: (90.4, 125.0, 56.9, _INF, 213.1, 379.9, 61.4, _INF),
+        320: (19.9, 62.8, 7.3, _INF, 49.1, 67.2, 8.1, _INF),
     }),
 )
 
