@@ -60,7 +60,7 @@ def test_certified_winner_and_intervals(regime):
 #: measured, fs-reduced at path-3 failed here (an accurate loss below the 80-step tier's
 #: interval); three of the 24, at this test's own states and controls.
 WALK_REGIMES = [("path-3-geometry", "fs-reduced"), ("path-3-geometry", "ua-reduced"),
-                ("alone-3-geometry", "fa-reduced")]
+                ("alone-3-geometry", "ua-reduced")]
 
 
 @pytest.mark.parametrize("point,group", WALK_REGIMES)
