@@ -241,10 +241,9 @@ def _short(row) -> str:
         "KW " + ("TE" if "tracking" in row["claim"] else "CoT"))
 
 
-def _analyse(plan, tables, record, alpha) -> dict:
-    """The claims and statistics of every flown point (:func:`flown`)."""
+def _analyse(plan, tables, record, alpha, count) -> dict:
+    """The claims and statistics of every flown point (``count``: :func:`flown`)."""
     duration = float(record["scale"]["duration"])
-    count = flown(record, plan, tables)
     out = {}
     for p in plan.points:
         if count[p.label][0] != count[p.label][1]:
@@ -470,11 +469,11 @@ def write_walk_report(folder, alpha: float = 0.05, out=None, replace: bool = Fal
 
     folder = pathlib.Path(folder)
     record, plan, tables, from_table = walk_tables(folder)
-    res = _analyse(plan, tables, record, alpha)
+    count = flown(record, plan, tables)
+    res = _analyse(plan, tables, record, alpha, count)
     target = pathlib.Path(out) if out is not None else folder
     elsewhere = target.resolve() != folder.resolve()
     inputs = [folder / "walk.json"] + ([folder / "flights.csv"] if from_table else [])
-    count = flown(record, plan, tables)
     if not res and not any(n for n, _ in count.values()):
         raise FileNotFoundError(f"{folder}: no point of this walk has a flight yet; "
                                 "`moth walk` with its command flies them")
