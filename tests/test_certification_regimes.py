@@ -64,13 +64,13 @@ WALK_REGIMES = [("path-3-geometry", "fs-reduced"), ("path-3-geometry", "ua-reduc
 
 
 @pytest.mark.parametrize("point,group", WALK_REGIMES)
-def test_certified_winner_in_a_walks_unmeasured_regimes(point, group):
+def test_certified_winner_in_a_walks_regimes(point, group):
     from moth.study.design import paper_design
     from moth.study.walk import plan_walk
 
     design = paper_design(plan_walk("paper-2022", "code-2019").point(point).config, runs=1,
                           duration=1.0)
-    _check_certificate(design.cell(group).config, f"walk {point} {group} (unmeasured)")
+    _check_certificate(design.cell(group).config, f"walk {point} {group}")
 
 
 def _check_certificate(config, regime):

@@ -99,9 +99,9 @@ def _measured() -> dict:
     # Regimes that the walk paper-2022 → code-2019 makes and no source runs (docs/decisions.md
     # §D19): code-2019's geometry (moth/configs/code-2019.toml) on the paper's model, alone
     # (its point alone-3), after the ±1e6 torque box and the π/4 pose (path-3), and with
-    # code-2019's spring as well (path-6). Their reduced abdomen's underestimates at 40 and
-    # 80 steps exceeded the earlier ``any`` table (its certificate failed at a state of
-    # tests/test_certification_regimes.py), so they are measured.
+    # code-2019's spring as well (path-6). Their reduced abdomen's underestimates exceeded
+    # the earlier ``any`` table at every step count (worst θ̇ at 40 steps, 483 against 75),
+    # and its certificate failed at a state of tests/test_certification_regimes.py.
     geometry = {"params.a2": 1.7475, "params.L2": 1.7475, "params.b1": 0.507, "params.b2": 0.1295}
     path = {"box.tau_abdo": [-1e6, 1e6], "params.theta0": math.pi / 4,
             "params.phi0": 5 * math.pi / 4, "goal.theta": math.pi / 4}
