@@ -80,9 +80,13 @@ def test_samples_that_diverge_cheaply_are_still_considered():
     s = int(bad[bad.size // 2])
     sel = select(y, u, exact.end[s], p, 0.02, 0.25, W, tiers=ladder(5, 80, 0.02, p))
     assert sel.index == s and sel.loss == 0.0
-    # every cheaply non-finite sample was integrated accurately, where none diverges
-    assert sel.refined >= bad.size and sel.diverged == np.count_nonzero(~exact.ok) == 0
     np.testing.assert_array_equal(sel.at, exact.at[0.25][s])
+    # with the 5-step tier alone, every cheaply non-finite sample is integrated accurately
+    # (none diverges there); with the whole ladder a later tier may leave some out
+    alone = select(y, u, exact.end[s], p, 0.02, 0.25, W, mid_steps=None,
+                   tiers=ladder(5, None, 0.02, p))
+    assert alone.index == s and alone.tiers[0] == 200
+    assert alone.refined >= bad.size and alone.diverged == np.count_nonzero(~exact.ok) == 0
 
 
 def test_samples_that_diverge_accurately_are_never_chosen():
@@ -96,3 +100,38 @@ def test_samples_that_diverge_accurately_are_never_chosen():
     u[order[:3], 2] = np.nan
     sel = select(y, u, g, p, 0.02, 0.25, W)
     assert sel.index == order[3] and sel.diverged == 3
+
+
+def test_far_tiers_take_only_far_turning_samples_and_keep_the_winner():
+    """The far tiers (160, 320 steps) change the cost alone: code-2019's reduced abdomen under
+    its ±1e6 box spins, hundreds of samples survive 80 steps, and the far tiers leave most of
+    them out of the accurate tier; the winner, its states and its loss are the same bits with
+    and without them. A sample that does not turn far goes from 80 steps straight to the
+    accurate tier: with FAR_TURN beyond every turn no far tier integrates anything."""
+    from moth.configuration import configuration
+    from moth.controller import selection
+
+    cfg = configuration("code-2019", treatment="fs", abdomen="reduced")
+    p = cfg.model
+    f = flown(p, duration=0.03, samples=300, seed=5, box=cfg.control_box)
+    y, t = f.states[-1], f.times[-1]
+    u = draw_controls(np.random.default_rng(11), 2500, cfg.control_box, p.wing_torque)
+    g = goal_state(np.array([t + 0.02]))[0]
+    far = select(y, u, g, p, 0.02, 0.25, W)
+    near = select(y, u, g, p, 0.02, 0.25, W, tiers=ladder(5, 80, 0.02, p, far_steps=None))
+    assert len(far.tiers) == 8 and len(near.tiers) == 6
+    assert far.tiers[5] > 0 and far.refined < near.refined
+    assert (far.index, far.loss) == (near.index, near.loss)
+    np.testing.assert_array_equal(far.end, near.end)
+    np.testing.assert_array_equal(far.at, near.at)
+    exact = rollout(y, u, 0.02, p, full=True)
+    la = loss(exact.end, g)
+    la[~exact.ok] = np.inf
+    assert far.index == int(np.argmin(la))
+    try:
+        selection.FAR_TURN, saved = np.inf, selection.FAR_TURN
+        none = select(y, u, g, p, 0.02, 0.25, W)
+    finally:
+        selection.FAR_TURN = saved
+    assert none.tiers[5:7] == (0, 0) and none.tiers[:5] == near.tiers[:5]
+    assert none.refined == near.refined and none.index == near.index

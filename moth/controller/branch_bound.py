@@ -16,6 +16,14 @@ is integrated accurately, and it is integrated accurately whatever the cheap tie
 between would say: they are skipped. The winner, its states and its loss are those
 of the full ladder; only the counts of the skipped tiers change
 (``Selection.tiers``; the accurate count ``Selection.refined`` is unchanged).
+
+**The far tiers take only far-turning samples.** The tiers from index ``always`` on (past
+``mid_steps``) integrate only the candidates whose fastest turn rate at their last cheap
+tier, times the horizon, exceeds ``far_turn``; the other candidates there go to the
+accurate tier. That is exact for the same reason the ladder is: the winner is the lowest
+accurate loss, and the loop stops only when every sample not integrated accurately has a
+lower bound above it; a cheap tier can only narrow a sample's interval, so skipping one
+changes how many samples are integrated accurately, never the winner or its bits.
 """
 
 from __future__ import annotations
@@ -99,8 +107,8 @@ def _rows(src, batch, width):
 
 
 @compiled
-def branch_and_bound(y, ub, c, horizon, steps, factors, jac_cap, tol, t_rec, at_slot, max_steps,
-                     goal, w, gam, a, C, m, e, threads):
+def branch_and_bound(y, ub, c, horizon, steps, factors, always, far_turn, jac_cap, tol, t_rec,
+                     at_slot, max_steps, goal, w, gam, a, C, m, e, threads):
     """The certified best of the samples ``ub`` from state ``y`` (one re-plan).
 
     Parameters
@@ -117,6 +125,11 @@ def branch_and_bound(y, ub, c, horizon, steps, factors, jac_cap, tol, t_rec, at_
         Fixed steps of the cheap tiers, in order (T = 0: every sample accurate).
     factors : (T, 8) float64
         Their safety factors.
+    always : int
+        Tiers [0, always) take every candidate; the far tiers [always, T) only those whose
+        fastest turn rate at their last tier times ``horizon`` exceeds ``far_turn``.
+    far_turn : float
+        [rad].
     jac_cap : int
         A cheap tier re-evaluates the Jacobian every min(jac_cap, steps) steps.
     tol : float
@@ -190,6 +203,17 @@ def branch_and_bound(y, ub, c, horizon, steps, factors, jac_cap, tol, t_rec, at_
                 if lo[i] <= threshold and tier[i] == k:
                     pick[size] = i
                     size += 1
+        if always <= k < last:  # a far tier: only the samples that turn far
+            keep = 0
+            for i in range(size):
+                if spin[pick[i]] * horizon > far_turn:
+                    pick[keep] = pick[i]
+                    keep += 1
+                else:
+                    tier[pick[i]] = last  # straight to the accurate tier
+            if keep == 0:
+                continue
+            size = keep
         batch = pick[:size].copy()
         if k < last:
             nsteps = steps[k]

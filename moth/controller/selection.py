@@ -14,7 +14,18 @@ Each sample is integrated at increasing accuracy, by tiers:
   per horizon, one Jacobian per min(10, steps) steps);
 - the survivors at twice as many steps, and so on up to ``mid_steps`` = 80
   (:func:`ladder`: 5, 10, 20, 40, 80);
-- the last survivors at the accurate setting.
+- past ``mid_steps``, the *far tiers* (160 and 320 steps, up to :data:`FAR_STEPS`),
+  for the survivors that turn far in the horizon (more than :data:`FAR_TURN` = 10 rad
+  at their last tier); the other survivors go straight to
+- the accurate setting.
+
+The far tiers exist because the accurate setting's cost grows with the turn (about 100
+error-controlled steps per radian): a spinning abdomen under the ±1e6 torque box takes
+10 000–25 000 steps a sample, and hundreds of such samples can survive 80 steps in the
+stiffest regimes (``code-2019``'s reduced abdomen; the 2019 geometry on the paper's
+model). Which tiers a sample goes through changes only how narrow its interval gets,
+never the winner (below), so the far tiers change the cost alone (docs/decisions.md
+§D13, "the far tiers").
 
 The cheap tiers return the accumulated embedded error estimate E of every
 sample (:mod:`moth.engine.rosenbrock`). With δ_k = s_k · E_k taken as a bound on
@@ -65,32 +76,61 @@ from moth.engine.integrate import ACCURATE_TOL, MAX_STEPS, body_controls, consta
 from moth.engine.rosenbrock import ROS34PW2
 from moth.model import Params
 
-__all__ = ["Selection", "ladder", "loss_bounds", "select", "tiers_for"]
+__all__ = ["FAR_STEPS", "FAR_TURN", "Selection", "ladder", "loss_bounds", "select", "tiers_for"]
 
 _JAC_EVERY = JAC_EVERY
 
+#: Fixed steps per horizon of the last *far* tier: past ``mid_steps`` the ladder goes on
+#: doubling up to here, for the samples that turn far (:data:`FAR_TURN`). The safety tables
+#: are measured up to 320 steps per 20 ms (:mod:`moth.controller.safety`).
+FAR_STEPS = 320
+#: A sample goes through the far tiers only while its fastest turn rate at its last cheap
+#: tier, max(|θ̇|, |φ̇|), times the horizon exceeds this [rad]. The accurate setting's cost
+#: grows with that turn, by about 100 steps per radian (measured in eight regimes: median
+#: 200–570 steps at 1–10 rad, 3 600–15 000 at 30–100 rad): at 10 rad it takes about 1 000
+#: error-controlled steps, several times the 160 + 320 fixed steps of the far tiers.
+FAR_TURN = 10.0
+
+
 def ladder(screen_steps: int | None = SCREEN_STEPS, mid_steps: int | None = MID_STEPS,
-           horizon: float = 0.02, params: Params | None = None) -> list:
-    """The cheap tiers [(steps, safety (8,)), ...]: screen_steps, doubled up to mid_steps.
+           horizon: float = 0.02, params: Params | None = None,
+           far_steps: int | None = FAR_STEPS) -> list:
+    """The cheap tiers [(steps, safety (8,)), ...]: screen_steps, doubled up to mid_steps,
+    then the far tiers, doubled on up to far_steps.
 
     The safety factors are those of ``params``' stiffness class
     (:func:`moth.controller.safety.safety_for`; the worst of all classes for None).
+    :func:`select` sends every candidate through the tiers up to ``mid_steps`` and only the
+    far-turning ones (:data:`FAR_TURN`) through the tiers beyond.
 
     ``screen_steps=None`` gives no cheap tier (every sample accurate); ``mid_steps=None``
-    (or ≤ screen_steps) gives the first tier alone.
+    gives the first tier alone, with no far tier (``mid_steps`` ≤ screen_steps: the first
+    tier, then the far tiers); ``far_steps=None`` (or < 2 × the last tier) gives no far
+    tier.
+
+    Examples
+    --------
+    >>> [steps for steps, _ in ladder()]
+    [5, 10, 20, 40, 80, 160, 320]
+    >>> [steps for steps, _ in ladder(10, 80, far_steps=None)]
+    [10, 20, 40, 80]
     """
     if screen_steps is None:
         return []
     steps = [int(screen_steps)]
     while mid_steps is not None and steps[-1] < mid_steps:
         steps.append(min(2 * steps[-1], int(mid_steps)))
+    while (mid_steps is not None and steps[-1] >= mid_steps and far_steps is not None
+           and 2 * steps[-1] <= far_steps):
+        steps.append(2 * steps[-1])
     return [(s, safety_for(s, horizon, params)) for s in steps]
 
 
 def tiers_for(settings, params: Params) -> list:
     """The cheap tiers a flight of the model ``params`` under the controller ``settings``
     (:class:`moth.controller.settings.Settings`) uses: :func:`ladder` with the safety factors
-    of its stiffness class (:func:`moth.controller.safety.stiffness_class`)."""
+    of its stiffness class (:func:`moth.controller.safety.stiffness_class`), the far tiers
+    included."""
     return ladder(settings.screen_steps or None, settings.mid_steps or None, settings.horizon,
                   params)
 
@@ -124,7 +164,8 @@ class Selection:
         Its accurate loss.
     tiers : tuple of int
         Samples integrated at each cheap tier, in order, then at the accurate setting
-        (six entries with the default ladder of 5, 10, 20, 40 and 80 steps).
+        (eight entries with the default ladder of 5, 10, 20, 40, 80 and the far tiers' 160
+        and 320 steps).
     diverged : int
         Samples that diverged at the accurate setting (every sample a cheap tier could not
         integrate is integrated accurately, so none is missed; with or without cheap tiers).
@@ -182,12 +223,16 @@ def select(y, u, goal, params: Params, horizon: float, execute: float, w, *,
         Loss weight of each state component.
     screen_steps, mid_steps : int or None
         The cheap tiers (:func:`ladder`): ``screen_steps`` fixed steps per
-        horizon, doubled up to ``mid_steps``. ``screen_steps=None``: every
-        sample is integrated accurately (the brute-force reference).
+        horizon, doubled up to ``mid_steps`` (every candidate), then up to
+        :data:`FAR_STEPS` (the far tiers: only candidates that turn more than
+        :data:`FAR_TURN` in the horizon; the others go to the accurate setting).
+        ``screen_steps=None``: every sample is integrated accurately (the
+        brute-force reference).
     tol : float
         Tolerance of the accurate setting.
     tiers : sequence of (steps, safety), optional
-        The cheap tiers in order, instead of the ladder.
+        The cheap tiers in order, instead of the ladder; those of more than ``mid_steps``
+        steps (but the first) are far tiers, none when ``mid_steps`` is None.
 
     Returns
     -------
@@ -198,11 +243,14 @@ def select(y, u, goal, params: Params, horizon: float, execute: float, w, *,
         steps, factors = _ladder_arrays(screen_steps, mid_steps, float(horizon), params)
     else:
         steps, factors = _tier_arrays(tiers)
+    # the far tiers: those past mid_steps (never the first)
+    always = (len(steps) if mid_steps is None or len(steps) == 0
+              else int(np.count_nonzero(steps <= max(int(mid_steps), int(steps[0])))))
     marks = sorted({float(execute), 1.0})
     gam, a, C, m, e = ROS34PW2
     index, end, at, best, counts, diverged = branch_and_bound(
         np.ascontiguousarray(y, dtype=np.float64), body_controls(u), constants(params),
-        float(horizon), steps, factors, _JAC_EVERY, float(tol),
+        float(horizon), steps, factors, always, FAR_TURN, _JAC_EVERY, float(tol),
         np.array([f * horizon for f in marks]), marks.index(float(execute)), MAX_STEPS,
         np.ascontiguousarray(goal, dtype=np.float64), np.ascontiguousarray(w, dtype=np.float64),
         gam, a, C, m, e, nb.get_num_threads())
