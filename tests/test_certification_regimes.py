@@ -8,7 +8,7 @@ mass × 0.1 and × 10, K × 0.1 and × 10, length scale 0.5 and 2, petiole 0.2 a
 the authors' inertia term; tracking and hovering). At states of a short real flight of
 each (not the measurement's), all 2500 samples are integrated at the accurate setting and
 the selection must pick the same winner; every cheap tier's loss interval must contain
-every sample's accurate loss. Four regimes the factors were not measured in (Paper II cells
+every sample's accurate loss, the far tiers' (160 and 320 steps) included. Four regimes the factors were not measured in (Paper II cells
 under the ±1e6 torque box) check the class rule out of sample. Three regimes of the walk
 ``paper-2022`` → ``code-2019`` (the 2019 geometry on the paper's model) are checked too.
 """
