@@ -20,7 +20,7 @@ literals (the worst of the regimes whose rate the class covers; ``any``: the wor
 and of ``--keep``'s table when given).
 
 Usage: python scripts/safety_factors.py [--steps 4,5,6,8,10,20,40,80,160,320] [--states 6]
-           [--only TEXT] [--out FILE] [--from FILE] [--classes] [--bounds 1e4,1e5,2e5]
+           [--only TEXT] [--out FILE] [--from FILE] [--classes] [--bounds 1e4,1e5,2e5,3e5]
 """
 
 from __future__ import annotations
@@ -91,7 +91,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=None, help="write the per-regime results as JSON")
     ap.add_argument("--from", dest="source", default=None, help="read them instead")
     ap.add_argument("--classes", action="store_true", help="print the class tables")
-    ap.add_argument("--bounds", default="1e4,1e5,2e5")
+    ap.add_argument("--bounds", default="1e4,1e5,2e5,3e5")
     args = ap.parse_args(argv)
     steps = [int(s) for s in args.steps.split(",")]
 

@@ -58,9 +58,12 @@ def test_certified_winner_and_intervals(regime):
 #: MEASURED): the 2019 geometry with the paper's spring and densities, under the ±1e6 box
 #: after the π/4 pose (path-3) and under the ±1e5 one (the geometry alone). Before they were
 #: measured, fs-reduced at path-3 failed here (an accurate loss below the 80-step tier's
-#: interval); three of the 24, at this test's own states and controls.
+#: interval); five of the 24, at this test's own states and controls, two of them of the
+#: class ≤ 3e5, which holds the walk's regular-abdomen regimes alone.
 WALK_REGIMES = [("path-3-geometry", "fs-reduced"), ("path-3-geometry", "ua-reduced"),
-                ("alone-3-geometry", "ua-reduced")]
+                ("alone-3-geometry", "ua-reduced"),
+                # the class ≤ 3e5 (the regular abdomen, 2.28e5 1/s) has only these regimes
+                ("path-3-geometry", "ua-regular"), ("alone-3-geometry", "us-regular")]
 
 
 @pytest.mark.parametrize("point,group", WALK_REGIMES)
