@@ -128,10 +128,44 @@ def test_far_tiers_take_only_far_turning_samples_and_keep_the_winner():
     la = loss(exact.end, g)
     la[~exact.ok] = np.inf
     assert far.index == int(np.argmin(la))
+    saved = selection.FAR_TURN, selection.FAR_BATCH
     try:
-        selection.FAR_TURN, saved = np.inf, selection.FAR_TURN
+        selection.FAR_TURN, selection.FAR_BATCH = np.inf, 1 << 62
         none = select(y, u, g, p, 0.02, 0.25, W)
     finally:
-        selection.FAR_TURN = saved
+        selection.FAR_TURN, selection.FAR_BATCH = saved
     assert none.tiers[5:7] == (0, 0) and none.tiers[:5] == near.tiers[:5]
     assert none.refined == near.refined and none.index == near.index
+
+
+def test_far_tiers_take_a_large_batch_whatever_it_turns():
+    """The walk's path-3 ua-reduced (the 2019 geometry, the reduced abdomen, the ±1e6 box):
+    hundreds of samples survive 80 steps with wide intervals and few turn 10 rad. With the
+    turn rule alone most of them go to the accurate tier; a batch of more than FAR_BATCH goes
+    through the far tiers, which leave most of them out; the winner is the same bits."""
+    from moth.controller import selection
+    from moth.controller.random_sampling import RandomSampling
+    from moth.controller.task import weight_vector
+    from moth.study.design import paper_design
+    from moth.study.walk import plan_walk
+
+    point = plan_walk("paper-2022", "code-2019").point("path-3-geometry").config
+    cfg = paper_design(point, runs=1, duration=1.0).cell("ua-reduced").config
+    p, s = cfg.model, cfg.controller
+    w = weight_vector(s.weight_dict)
+    from moth.controller.tracker import fly
+
+    f = fly(cfg.replace(samples=300), duration=0.03, seed=5)
+    goals = cfg.goal.state(cfg.goal.times(len(f.loss) + 1, s.horizon, s.interval))
+    y, g = f.states[-2], goals[len(f.loss) - 1]
+    u = RandomSampling(cfg, seed=4).candidates(0)
+    big = select(y, u, g, p, s.horizon, s.execute, w)
+    saved = selection.FAR_BATCH
+    try:
+        selection.FAR_BATCH = 1 << 62
+        turn = select(y, u, g, p, s.horizon, s.execute, w)
+    finally:
+        selection.FAR_BATCH = saved
+    assert turn.refined > 100 and big.refined < turn.refined / 4, (turn.tiers, big.tiers)
+    assert (big.index, big.loss) == (turn.index, turn.loss)
+    np.testing.assert_array_equal(big.at, turn.at)

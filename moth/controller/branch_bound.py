@@ -17,10 +17,11 @@ between would say: they are skipped. The winner, its states and its loss are tho
 of the full ladder; only the counts of the skipped tiers change
 (``Selection.tiers``; the accurate count ``Selection.refined`` is unchanged).
 
-**The far tiers take only far-turning samples.** The tiers from index ``always`` on (past
-``mid_steps``) integrate only the candidates whose fastest turn rate at their last cheap
-tier, times the horizon, exceeds ``far_turn``; the other candidates there go to the
-accurate tier. That is exact for the same reason the ladder is: the winner is the lowest
+**The far tiers take far-turning samples, or large batches.** The tiers from index
+``always`` on (past ``mid_steps``) integrate the candidates whose fastest turn rate at
+their last cheap tier, times the horizon, exceeds ``far_turn``, or every candidate when
+more than ``far_batch`` reach the tier; the other candidates there go to the accurate
+tier. That is exact for the same reason the ladder is: the winner is the lowest
 accurate loss, and the loop stops only when every sample not integrated accurately has a
 lower bound above it; a cheap tier can only narrow a sample's interval, so skipping one
 changes how many samples are integrated accurately, never the winner or its bits.
@@ -107,8 +108,8 @@ def _rows(src, batch, width):
 
 
 @compiled
-def branch_and_bound(y, ub, c, horizon, steps, factors, always, far_turn, jac_cap, tol, t_rec,
-                     at_slot, max_steps, goal, w, gam, a, C, m, e, threads):
+def branch_and_bound(y, ub, c, horizon, steps, factors, always, far_turn, far_batch, jac_cap, tol,
+                     t_rec, at_slot, max_steps, goal, w, gam, a, C, m, e, threads):
     """The certified best of the samples ``ub`` from state ``y`` (one re-plan).
 
     Parameters
@@ -127,9 +128,11 @@ def branch_and_bound(y, ub, c, horizon, steps, factors, always, far_turn, jac_ca
         Their safety factors.
     always : int
         Tiers [0, always) take every candidate; the far tiers [always, T) only those whose
-        fastest turn rate at their last tier times ``horizon`` exceeds ``far_turn``.
+        fastest turn rate at their last tier times ``horizon`` exceeds ``far_turn``, or all
+        of them when more than ``far_batch`` reach the tier.
     far_turn : float
         [rad].
+    far_batch : int
     jac_cap : int
         A cheap tier re-evaluates the Jacobian every min(jac_cap, steps) steps.
     tol : float
@@ -206,7 +209,7 @@ def branch_and_bound(y, ub, c, horizon, steps, factors, always, far_turn, jac_ca
         if always <= k < last:  # a far tier: only the samples that turn far
             keep = 0
             for i in range(size):
-                if spin[pick[i]] * horizon > far_turn:
+                if size > far_batch or spin[pick[i]] * horizon > far_turn:
                     pick[keep] = pick[i]
                     keep += 1
                 else:

@@ -16,14 +16,16 @@ Each sample is integrated at increasing accuracy, by tiers:
   (:func:`ladder`: 5, 10, 20, 40, 80);
 - past ``mid_steps``, the *far tiers* (160 and 320 steps, up to :data:`FAR_STEPS`),
   for the survivors that turn far in the horizon (more than :data:`FAR_TURN` = 10 rad
-  at their last tier); the other survivors go straight to
+  at their last tier), or for all of them when more than :data:`FAR_BATCH` = 32 reach
+  the tier; the other survivors go straight to
 - the accurate setting.
 
 The far tiers exist because the accurate setting's cost grows with the turn (about 100
 error-controlled steps per radian): a spinning abdomen under the ±1e6 torque box takes
-10 000–25 000 steps a sample, and hundreds of such samples can survive 80 steps in the
+10 000–25 000 steps a sample, and hundreds of samples can survive 80 steps in the
 stiffest regimes (``code-2019``'s reduced abdomen; the 2019 geometry on the paper's
-model). Which tiers a sample goes through changes only how narrow its interval gets,
+model), where the 80-step intervals are wide. Where few survive, a far tier could not
+save a block of the accurate tier's work, and is skipped. Which tiers a sample goes through changes only how narrow its interval gets,
 never the winner (below), so the far tiers change the cost alone (docs/decisions.md
 §D13, "the far tiers").
 
@@ -76,7 +78,7 @@ from moth.engine.integrate import ACCURATE_TOL, MAX_STEPS, body_controls, consta
 from moth.engine.rosenbrock import ROS34PW2
 from moth.model import Params
 
-__all__ = ["FAR_STEPS", "FAR_TURN", "Selection", "ladder", "loss_bounds", "select", "tiers_for"]
+__all__ = ["FAR_BATCH", "FAR_STEPS", "FAR_TURN", "Selection", "ladder", "loss_bounds", "select", "tiers_for"]
 
 _JAC_EVERY = JAC_EVERY
 
@@ -90,6 +92,10 @@ FAR_STEPS = 320
 #: 200–570 steps at 1–10 rad, 3 600–15 000 at 30–100 rad): at 10 rad it takes about 1 000
 #: error-controlled steps, several times the 160 + 320 fixed steps of the far tiers.
 FAR_TURN = 10.0
+#: ... or every candidate, when more than this many reach the far tier: then the intervals
+#: are wide rather than the samples costly (the reduced abdomen under the ±1e6 box, with the
+#: 2019 geometry: 420–550 candidates past 80 steps, most of them turning less than 10 rad).
+FAR_BATCH = 32
 
 
 def ladder(screen_steps: int | None = SCREEN_STEPS, mid_steps: int | None = MID_STEPS,
@@ -225,7 +231,8 @@ def select(y, u, goal, params: Params, horizon: float, execute: float, w, *,
         The cheap tiers (:func:`ladder`): ``screen_steps`` fixed steps per
         horizon, doubled up to ``mid_steps`` (every candidate), then up to
         :data:`FAR_STEPS` (the far tiers: only candidates that turn more than
-        :data:`FAR_TURN` in the horizon; the others go to the accurate setting).
+        :data:`FAR_TURN` in the horizon, or all when more than :data:`FAR_BATCH` reach
+        one; the others go to the accurate setting).
         ``screen_steps=None``: every sample is integrated accurately (the
         brute-force reference).
     tol : float
@@ -250,7 +257,7 @@ def select(y, u, goal, params: Params, horizon: float, execute: float, w, *,
     gam, a, C, m, e = ROS34PW2
     index, end, at, best, counts, diverged = branch_and_bound(
         np.ascontiguousarray(y, dtype=np.float64), body_controls(u), constants(params),
-        float(horizon), steps, factors, always, FAR_TURN, _JAC_EVERY, float(tol),
+        float(horizon), steps, factors, always, FAR_TURN, FAR_BATCH, _JAC_EVERY, float(tol),
         np.array([f * horizon for f in marks]), marks.index(float(execute)), MAX_STEPS,
         np.ascontiguousarray(goal, dtype=np.float64), np.ascontiguousarray(w, dtype=np.float64),
         gam, a, C, m, e, nb.get_num_threads())
