@@ -206,7 +206,7 @@ def branch_and_bound(y, ub, c, horizon, steps, factors, always, far_turn, far_ba
                 if lo[i] <= threshold and tier[i] == k:
                     pick[size] = i
                     size += 1
-        if always <= k < last:  # a far tier: only the samples that turn far
+        if always <= k < last:  # a far tier: the far-turning samples, or a whole large batch
             keep = 0
             for i in range(size):
                 if size > far_batch or spin[pick[i]] * horizon > far_turn:

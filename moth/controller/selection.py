@@ -24,10 +24,9 @@ The far tiers exist because the accurate setting's cost grows with the turn (abo
 error-controlled steps per radian): a spinning abdomen under the ±1e6 torque box takes
 10 000–25 000 steps a sample, and hundreds of samples can survive 80 steps in the
 stiffest regimes (``code-2019``'s reduced abdomen; the 2019 geometry on the paper's
-model), where the 80-step intervals are wide. Where few survive, a far tier could not
-save a block of the accurate tier's work, and is skipped. Which tiers a sample goes through changes only how narrow its interval gets,
-never the winner (below), so the far tiers change the cost alone (docs/decisions.md
-§D13, "the far tiers").
+model), where the 80-step intervals are wide. Which tiers a sample goes through changes
+only how narrow its interval gets, never the winner (below), so the far tiers change the
+cost alone (docs/decisions.md §D13, "the far tiers").
 
 The cheap tiers return the accumulated embedded error estimate E of every
 sample (:mod:`moth.engine.rosenbrock`). With δ_k = s_k · E_k taken as a bound on
@@ -78,7 +77,8 @@ from moth.engine.integrate import ACCURATE_TOL, MAX_STEPS, body_controls, consta
 from moth.engine.rosenbrock import ROS34PW2
 from moth.model import Params
 
-__all__ = ["FAR_BATCH", "FAR_STEPS", "FAR_TURN", "Selection", "ladder", "loss_bounds", "select", "tiers_for"]
+__all__ = ["FAR_BATCH", "FAR_STEPS", "FAR_TURN", "Selection", "ladder", "loss_bounds", "select",
+           "tiers_for"]
 
 _JAC_EVERY = JAC_EVERY
 
@@ -86,8 +86,8 @@ _JAC_EVERY = JAC_EVERY
 #: doubling up to here, for the samples that turn far (:data:`FAR_TURN`). The safety tables
 #: are measured up to 320 steps per 20 ms (:mod:`moth.controller.safety`).
 FAR_STEPS = 320
-#: A sample goes through the far tiers only while its fastest turn rate at its last cheap
-#: tier, max(|θ̇|, |φ̇|), times the horizon exceeds this [rad]. The accurate setting's cost
+#: A sample goes through a far tier when its fastest turn rate at its last cheap tier,
+#: max(|θ̇|, |φ̇|), times the horizon exceeds this [rad] (or by :data:`FAR_BATCH`). The accurate setting's cost
 #: grows with that turn, by about 100 steps per radian (measured in eight regimes: median
 #: 200–570 steps at 1–10 rad, 3 600–15 000 at 30–100 rad): at 10 rad it takes about 1 000
 #: error-controlled steps, several times the 160 + 320 fixed steps of the far tiers.
@@ -106,8 +106,9 @@ def ladder(screen_steps: int | None = SCREEN_STEPS, mid_steps: int | None = MID_
 
     The safety factors are those of ``params``' stiffness class
     (:func:`moth.controller.safety.safety_for`; the worst of all classes for None).
-    :func:`select` sends every candidate through the tiers up to ``mid_steps`` and only the
-    far-turning ones (:data:`FAR_TURN`) through the tiers beyond.
+    :func:`select` sends every candidate through the tiers up to ``mid_steps`` and through
+    the tiers beyond only the far-turning ones (:data:`FAR_TURN`), or all of them when more
+    than :data:`FAR_BATCH` reach a tier.
 
     ``screen_steps=None`` gives no cheap tier (every sample accurate); ``mid_steps=None``
     gives the first tier alone, with no far tier (``mid_steps`` ≤ screen_steps: the first
