@@ -88,9 +88,10 @@ class Flight:
     goal : (n, 8) — the goal at the horizon's end (φ entries NaN: not a goal).
     loss : (n,) — loss of the chosen control.
     diverged : (n,) int — samples (rollouts) of the re-plan that diverged: for the random
-        sampling, those not finite at the accurate setting (a sample a cheap tier cannot
-        integrate is always integrated accurately); for a heuristic planner, its rollouts
-        that were not finite.
+        sampling, those integrated at the accurate setting that were not finite there (a
+        sample that a cheap tier's interval puts above the winner is not integrated
+        accurately and not counted, so this is all the diverging samples only without cheap
+        tiers); for a heuristic planner, its rollouts that were not finite.
     refined : (n,) int — samples of the re-plan integrated at the accurate setting.
     tracking_error, work, cost_of_transport : (n,) — metrics per interval
         (1, erg, 1).

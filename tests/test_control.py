@@ -76,10 +76,12 @@ def test_winner_is_the_best_of_all_samples_without_screening():
 
 @pytest.mark.parametrize("screen_steps", [5, 0])
 def test_diverged_counts_the_samples_that_diverge_with_or_without_screening(screen_steps):
-    """Flight.diverged counts the samples whose accurate integration diverges (not those a
-    cheap tier merely failed to integrate), whether the selection screens or integrates every
-    sample accurately: the strongest box the physical ranges allow, where some of the 40
-    samples from rest diverge and some do not, checked against all 40 integrated accurately."""
+    """Flight.diverged counts samples whose accurate integration diverges, never those a cheap
+    tier merely failed to integrate: the strongest box the physical ranges allow, where some
+    of the 40 samples from rest diverge and some do not, checked against all 40 integrated
+    accurately. Without cheap tiers it counts every one of them; with them, the far tiers
+    bound some diverging samples above the winner, which are then not integrated accurately
+    and not counted (Selection.diverged), and the winner is the same."""
     from moth.configuration import configuration
     from moth.controller.random_sampling import RandomSampling
     from moth.controller.tracker import fly
@@ -92,7 +94,16 @@ def test_diverged_counts_the_samples_that_diverge_with_or_without_screening(scre
     bad = int(np.count_nonzero(~exact.ok))
     assert 0 < bad < 40
     f = fly(cfg, duration=cfg.controller.interval, seed=0)
-    assert f.diverged[0] == bad
+    if screen_steps == 0:
+        assert f.diverged[0] == bad
+    else:
+        assert 0 < f.diverged[0] <= bad
+        cheap = rollout(cfg.initial_state, u, cfg.controller.horizon, cfg.model, steps=5,
+                        jac_every=5, full=True)
+        assert np.count_nonzero(~cheap.ok & exact.ok) > 0  # cheap failures that are not counted
+    accurate = fly(cfg.with_fields({"controller.screen_steps": 0}), duration=cfg.controller.interval,
+                   seed=0)
+    np.testing.assert_array_equal(f.controls, accurate.controls)
 
 
 def test_all_samples_diverging_raises_with_the_flight_so_far():

@@ -21,7 +21,10 @@ of the full ladder; only the counts of the skipped tiers change
 ``always`` on (past ``mid_steps``) integrate the candidates whose fastest turn rate at
 their last cheap tier, times the horizon, exceeds ``far_turn``, or every candidate when
 more than ``far_batch`` reach the tier; the other candidates there go to the accurate
-tier. That is exact for the same reason the ladder is: the winner is the lowest
+tier, and so does every candidate that its last tier could not integrate (not finite at
+``mid_steps``): an error estimate at more steps was never measured against such a sample,
+and under an extreme box (τ ±1e8) a far tier's interval missed one, the all-accurate
+winner (``tests/test_control.py``). That is exact for the same reason the ladder is: the winner is the lowest
 accurate loss, and the loop stops only when every sample not integrated accurately has a
 lower bound above it; a cheap tier can only narrow a sample's interval, so skipping one
 changes how many samples are integrated accurately, never the winner or its bits.
@@ -160,10 +163,10 @@ def branch_and_bound(y, ub, c, horizon, steps, factors, always, far_turn, far_ba
     counts : (T + 1,) int64
         Samples integrated at each cheap tier, then accurately.
     diverged : int
-        Samples that diverged: not finite (or the step size collapsed) at the accurate
-        setting. A sample a cheap tier could not integrate is always integrated accurately
-        (its interval is [0, ∞)), so every diverged sample is counted, with or without
-        cheap tiers.
+        Samples integrated accurately that diverged: not finite (or the step size collapsed)
+        at the accurate setting. A sample a cheap tier could not integrate gets [0, ∞) and
+        goes on, but a finer tier may bound it above the winner; such a sample is not
+        integrated accurately and not counted.
     """
     n = ub.shape[0]
     last = steps.shape[0]  # the accurate tier
@@ -209,7 +212,8 @@ def branch_and_bound(y, ub, c, horizon, steps, factors, always, far_turn, far_ba
         if always <= k < last:  # a far tier: the far-turning samples, or a whole large batch
             keep = 0
             for i in range(size):
-                if size > far_batch or spin[pick[i]] * horizon > far_turn:
+                turn = spin[pick[i]] * horizon  # inf: not finite at its last tier
+                if math.isfinite(turn) and (size > far_batch or turn > far_turn):
                     pick[keep] = pick[i]
                     keep += 1
                 else:

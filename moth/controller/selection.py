@@ -174,8 +174,11 @@ class Selection:
         (eight entries with the default ladder of 5, 10, 20, 40, 80 and the far tiers' 160
         and 320 steps).
     diverged : int
-        Samples that diverged at the accurate setting (every sample a cheap tier could not
-        integrate is integrated accurately, so none is missed; with or without cheap tiers).
+        Samples integrated at the accurate setting that diverged there. A sample a cheap
+        tier cannot integrate gets the interval [0, ∞) and goes on, so it is never lost, but a
+        finer tier may then bound it above the winner and leave it out (the far tiers often
+        do, under extreme boxes): without cheap tiers this counts every diverging sample,
+        with them it can count fewer, and never one that only a cheap tier failed on.
     """
 
     index: int
