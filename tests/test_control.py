@@ -79,9 +79,10 @@ def test_diverged_counts_the_samples_that_diverge_with_or_without_screening(scre
     """Flight.diverged counts samples whose accurate integration diverges, never those a cheap
     tier merely failed to integrate: the strongest box the physical ranges allow, where some
     of the 40 samples from rest diverge and some do not, checked against all 40 integrated
-    accurately. Without cheap tiers it counts every one of them; with them, the far tiers
-    bound some diverging samples above the winner, which are then not integrated accurately
-    and not counted (Selection.diverged), and the winner is the same."""
+    accurately. Here every diverging sample is not finite at every cheap tier, so it is
+    integrated accurately and counted (in general a tier may bound a diverging sample above
+    the winner, and it is then not counted: Selection.diverged); the winner is the
+    all-accurate one (under this box a far tier once missed it)."""
     from moth.configuration import configuration
     from moth.controller.random_sampling import RandomSampling
     from moth.controller.tracker import fly
@@ -94,13 +95,17 @@ def test_diverged_counts_the_samples_that_diverge_with_or_without_screening(scre
     bad = int(np.count_nonzero(~exact.ok))
     assert 0 < bad < 40
     f = fly(cfg, duration=cfg.controller.interval, seed=0)
-    if screen_steps == 0:
-        assert f.diverged[0] == bad
-    else:
-        assert 0 < f.diverged[0] <= bad
+    if screen_steps:
         cheap = rollout(cfg.initial_state, u, cfg.controller.horizon, cfg.model, steps=5,
                         jac_every=5, full=True)
         assert np.count_nonzero(~cheap.ok & exact.ok) > 0  # cheap failures that are not counted
+        # every diverging sample is not finite at any tier up to 80 steps, so no tier bounds
+        # it (and the far tiers do not take it): each is integrated accurately and counted
+        for steps in (5, 10, 20, 40, 80):
+            tier = rollout(cfg.initial_state, u, cfg.controller.horizon, cfg.model, steps=steps,
+                           jac_every=min(10, steps), full=True)
+            assert not tier.ok[~exact.ok].any(), steps
+    assert f.diverged[0] == bad
     accurate = fly(cfg.with_fields({"controller.screen_steps": 0}), duration=cfg.controller.interval,
                    seed=0)
     np.testing.assert_array_equal(f.controls, accurate.controls)
