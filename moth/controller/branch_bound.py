@@ -21,13 +21,14 @@ of the full ladder; only the counts of the skipped tiers change
 ``always`` on (past ``mid_steps``) integrate the candidates whose fastest turn rate at
 their last cheap tier, times the horizon, exceeds ``far_turn``, or every candidate when
 more than ``far_batch`` reach the tier; the other candidates there go to the accurate
-tier, and so does every candidate that its last tier could not integrate (not finite at
-``mid_steps``): an error estimate at more steps was never measured against such a sample,
-and under an extreme box (τ ±1e8) a far tier's interval missed one, the all-accurate
-winner (``tests/test_control.py``). That is exact for the same reason the ladder is: the winner is the lowest
-accurate loss, and the loop stops only when every sample not integrated accurately has a
-lower bound above it; a cheap tier can only narrow a sample's interval, so skipping one
-changes how many samples are integrated accurately, never the winner or its bits.
+tier, and so does every candidate that its last tier could not integrate (not finite
+there): the safety factors were never measured on such a sample, and under an extreme box
+(τ ±1e8) a far tier's interval missed one, the all-accurate winner
+(``tests/test_control.py``). Skipping a tier is exact for the same reason the ladder is:
+the winner is the lowest accurate loss, and the loop stops only when every sample not
+integrated accurately has a lower bound above it; a cheap tier can only narrow a sample's
+interval, so skipping one changes how many samples are integrated accurately, never the
+winner or its bits.
 """
 
 from __future__ import annotations
@@ -132,7 +133,8 @@ def branch_and_bound(y, ub, c, horizon, steps, factors, always, far_turn, far_ba
     always : int
         Tiers [0, always) take every candidate; the far tiers [always, T) only those whose
         fastest turn rate at their last tier times ``horizon`` exceeds ``far_turn``, or all
-        of them when more than ``far_batch`` reach the tier.
+        of them when more than ``far_batch`` reach the tier; never one not finite at its
+        last tier.
     far_turn : float
         [rad].
     far_batch : int

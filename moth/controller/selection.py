@@ -17,7 +17,8 @@ Each sample is integrated at increasing accuracy, by tiers:
 - past ``mid_steps``, the *far tiers* (160 and 320 steps, up to :data:`FAR_STEPS`),
   for the survivors that turn far in the horizon (more than :data:`FAR_TURN` = 10 rad
   at their last tier), or for all of them when more than :data:`FAR_BATCH` = 32 reach
-  the tier; the other survivors go straight to
+  the tier, never for one its last tier could not integrate; the other survivors go
+  straight to
 - the accurate setting.
 
 The far tiers exist because the accurate setting's cost grows with the turn (about 100
