@@ -296,3 +296,60 @@ def test_walk_in_progress_is_reported_by_its_flown_points(walked, tmp_path, caps
     (empty / "points" / "start").mkdir(parents=True)
     assert cli.main(["report", str(empty)]) == 2
     assert "no point of this walk has a flight yet" in capsys.readouterr().err
+
+
+def test_walk_carries_a_committed_table_and_flies_only_what_it_lacks(walked, tmp_path, capsys):
+    import pandas as pd
+
+    root, w = walked
+    b = str(root / "stiff.toml")
+    assert cli.main(["report", str(w)]) == 0
+    whole = json.loads((w / "report.json").read_text())
+    c = tmp_path / "committed"
+    assert cli.main(["report", str(w), "--out", str(c)]) == 0  # walk.json and flights.csv
+    # the committed table lacks the end's flights and three of alone-2-spring's
+    df = pd.read_csv(c / "flights.csv", dtype=str, keep_default_na=False)
+    drop = df.index[df["point"] == "end"].tolist() + \
+        df.index[df["point"] == "alone-2-spring"].tolist()[:3]
+    df.drop(index=drop).to_csv(c / "flights.csv", index=False)
+    w3 = tmp_path / "W3"
+    assert cli.main(["walk", "paper-2022", b, "--out", str(w3), "--carry", str(c), *SMALL]) == 0
+    assert capsys.readouterr().err.count("8 flights carried in from") == 2
+    for label in ("start", "alone-1-initial-velocities"):  # held whole: carried, not flown
+        assert (w3 / "points" / label / "carried.csv").is_file()
+        assert not (w3 / "points" / label / "flights").exists()
+    # the others flown here, whole: the same flights as the walk flown at once
+    flown = [rel for rel in _flights(w) if rel.split("/")[1] in ("alone-2-spring", "end")]
+    assert _flights(w3) == flown and len(flown) == 16
+    for rel in flown:
+        _same_flight(w / rel, w3 / rel)
+    # a resume flies nothing and carries nothing again, with or without --carry
+    before = {rel: (w3 / rel).stat().st_mtime_ns for rel in _flights(w3)}
+    for extra in ([], ["--carry", str(c)]):
+        assert cli.main(["walk", "paper-2022", b, "--out", str(w3), *extra, *SMALL]) == 0
+        err = capsys.readouterr().err
+        assert err.count("carried in as a table") == 2 and "carried in from" not in err
+    assert {rel: (w3 / rel).stat().st_mtime_ns for rel in _flights(w3)} == before
+    # its report is the walk's flown at once, number for number
+    assert cli.main(["report", str(w3)]) == 0
+    assert json.loads((w3 / "report.json").read_text()) == whole
+    # refused: another walk's table (named), a point with both flight files and a table,
+    # a carried row that is no flight of the point
+    other = tmp_path / "other"
+    shutil.copytree(c, other)
+    rec = json.loads((other / "walk.json").read_text())
+    rec["scale"]["duration"] = 0.08
+    (other / "walk.json").write_text(json.dumps(rec))
+    assert cli.main(["walk", "paper-2022", b, "--out", str(tmp_path / "W4"), "--carry",
+                     str(other), *SMALL]) == 2
+    err = capsys.readouterr().err
+    assert "--carry" in err and "records another walk" in err
+    assert not (tmp_path / "W4").exists()  # nothing written
+    shutil.copyfile(w3 / "points" / "start" / "carried.csv", w3 / "points" / "end" / "carried.csv")
+    assert cli.main(["report", str(w3)]) == 2
+    assert "holds flight files and a carried table" in capsys.readouterr().err
+    (w3 / "points" / "end" / "carried.csv").unlink()
+    table = w3 / "points" / "start" / "carried.csv"
+    table.write_text(table.read_text().replace(",fa,regular,", ",ua,regular,", 1))
+    assert cli.main(["report", str(w3)]) == 2
+    assert "carried.csv row 2" in capsys.readouterr().err

@@ -7,7 +7,8 @@ fields each changes. The walk flies the paper's eight groups at A, at A with eac
 alone, and along the cumulative path A → B, every point with the same seeds, so its
 endpoints are the studies of A and of B flown directly, flight for flight. Writes
 OUT/walk.json and one study folder per point (OUT/points/<label>/); running the same
-command again resumes. `moth report OUT` then gives every claim's verdict per step and a
+command again resumes; --carry DIR starts from a committed walk's table, flying only
+the points it does not hold whole. `moth report OUT` then gives every claim's verdict per step and a
 figure of each claim's statistic along the walk (moth.study.walk_report).
 --list prints the steps and the points without flying.
 """
@@ -36,6 +37,11 @@ def add_arguments(parser) -> None:
     parser.add_argument("--reuse", action="append", default=None, metavar="DIR",
                         help="a study or walk folder whose identical flights are copied in "
                              "rather than flown again (checked as on a resume). Repeatable")
+    parser.add_argument("--carry", default=None, metavar="DIR",
+                        help="a folder of this same walk, e.g. its committed table (walk.json, "
+                             "flights.csv): each point it holds whole and this walk has not "
+                             "started is carried in as points/<label>/carried.csv and not "
+                             "flown again")
     parser.add_argument("--workers", type=int, default=None,
                         help="flights at a time (default: number of cores)")
     parser.add_argument("--list", action="store_true",
@@ -62,7 +68,7 @@ def run(args) -> int:
         return 0
     run_walk(args.out, plan.a, plan.b, runs=args.runs, duration=args.duration,
              samples=args.samples, seed=args.seed, order=args.order, reuse=args.reuse or (),
-             workers=args.workers, progress=not args.no_progress,
+             carry=args.carry, workers=args.workers, progress=not args.no_progress,
              command=shlex.join(["moth"] + sys.argv[1:]))  # quoted: a path may hold spaces
     print(f"{args.out}: {len(plan.points)} points flown; `moth report {args.out}` writes the "
           "walk's report")

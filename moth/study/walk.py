@@ -21,6 +21,13 @@ walk's endpoints are the studies of A and of B flown directly, flight for flight
 itself is ``walk.json`` (the two configurations, the steps with their fields, the points);
 :func:`moth.study.walk_report.write_walk_report` reads it back.
 
+A walk is committed as a table (``walk.json`` and ``flights.csv``), without its flight
+files. Flying it on, on another machine or in another session, starts from that table:
+``run_walk(..., carry=committed)`` carries each point the committed table holds whole into
+the new walk as ``points/<label>/carried.csv`` (the rows, checked against the point's
+design) and does not fly it again; the report reads such a point from its table. So a walk
+too long for one sitting is flown point by point, and no finished point is lost.
+
 A point changes only fields of the configurations' identity
 (:meth:`~moth.configuration.Configuration.identity`): the selection's tiers (which change
 only the cost, docs/decisions.md §D13) are A's at every point but the end, which is B as
@@ -42,11 +49,13 @@ import re
 
 from moth.configuration import Configuration, configuration
 
-__all__ = ["FORMAT", "STEPS", "Point", "Step", "WalkPlan", "plan_walk", "read_walk", "run_walk",
+__all__ = ["CARRIED", "FORMAT", "STEPS", "Point", "Step", "WalkPlan", "plan_walk", "read_walk", "run_walk",
            "steps"]
 
 #: The format of ``walk.json``.
 FORMAT = "moth-walk/1"
+#: A point's flights carried in as a table from another walk (``run_walk(carry=...)``).
+CARRIED = "carried.csv"
 
 #: The named steps, in the default order of the cumulative path: (name, field prefixes).
 #: A field matches a step when its dotted name equals a prefix or starts with a prefix that
@@ -237,7 +246,7 @@ def plan_walk(a, b, order=None) -> WalkPlan:
 
 
 def run_walk(out, a, b, *, runs: int = 10, duration: float = 10.0, samples=None, seed: int = 0,
-             order=None, reuse=(), workers=None, progress: bool = True,
+             order=None, reuse=(), carry=None, workers=None, progress: bool = True,
              command: str | None = None, log=None) -> WalkPlan:
     """Fly (or resume) the walk from ``a`` to ``b`` into the folder ``out``.
 
@@ -264,6 +273,16 @@ def run_walk(out, a, b, *, runs: int = 10, duration: float = 10.0, samples=None,
         (:mod:`moth.engine.fingerprint`; those are flown here); a file that records none
         (made before the fingerprint) is copied, and counted in the log. The sweep checks
         every copied file as it checks its own on a resume.
+    carry : path, optional
+        Another folder of this same walk (the same configurations, steps, order and scale),
+        usually its committed form (``walk.json`` and ``flights.csv``): every point whose
+        flights it holds whole, and that this walk has not started (no folder
+        ``points/<label>``), is carried in as that point's table, ``points/<label>/carried.csv``
+        (its rows, checked against the point's design: cells, runs, seeds, groups), and is
+        not flown. A point holding a carried table is never flown, on a resume either; the
+        report reads it from the table. Its rows are taken as they are: the table records no
+        floating-point bits (:mod:`moth.engine.fingerprint`), so a carried point may have
+        been flown on another platform.
     workers, progress, command, log
         As :func:`moth.study.sweep.run_sweep`.
 
@@ -291,12 +310,10 @@ def run_walk(out, a, b, *, runs: int = 10, duration: float = 10.0, samples=None,
                         "seed": designs["start"].seed,
                         "samples": designs["start"].base.controller.samples},
               "command": None if command is None else portable_command(command, out)}
+    carried = _carried(carry, record)  # read, like the donors, before anything is written
     old = out / "walk.json"
     if old.is_file():
-        prev = read_walk(out, check=False)
-        mine = {k: v for k, v in record.items() if k != "command"}
-        theirs = {k: v for k, v in prev.items() if k != "command"}
-        if json.loads(json.dumps(mine)) != theirs:
+        if not _same_walk(record, read_walk(out, check=False)):
             raise ValueError(f"{old}: another walk is recorded here (other configurations, "
                              "steps, order or scale); give another --out")
     elif out.exists() and any(out.iterdir()):
@@ -309,6 +326,8 @@ def run_walk(out, a, b, *, runs: int = 10, duration: float = 10.0, samples=None,
     for i, p in enumerate(plan.points):
         log(f"moth walk: point {i + 1} of {len(plan.points)}: {p.label} "
             f"({', '.join(p.steps) or plan.a.name})")
+        if _carry_in(out, p, carried.get(p.label), carry, log):
+            continue
         copied, unrecorded, left = _copy_flights(out / p.folder, designs[p.label], donors)
         if copied:
             log(f"moth walk: {p.label}: {copied} flight(s) copied from the studies given to "
@@ -322,6 +341,51 @@ def run_walk(out, a, b, *, runs: int = 10, duration: float = 10.0, samples=None,
         run_sweep(out / p.folder, designs[p.label], workers=workers, progress=progress,
                   command=command, log=log)
     return plan
+
+
+def _same_walk(mine: dict, theirs: dict) -> bool:
+    """Whether two walk records are the same walk (all but the recorded command)."""
+    a = {k: v for k, v in mine.items() if k != "command"}
+    b = {k: v for k, v in theirs.items() if k != "command"}
+    return json.loads(json.dumps(a)) == json.loads(json.dumps(b))
+
+
+def _carried(carry, record: dict) -> dict:
+    """``{label: flight table}`` of the points the walk folder ``carry`` holds whole, read
+    and checked (:func:`moth.study.walk_report.walk_tables`); refused if ``carry`` is
+    another walk than ``record``'s."""
+    if carry is None:
+        return {}
+    from moth.study.walk_report import flown, walk_tables
+
+    if not _same_walk(record, read_walk(carry, check=False)):
+        raise ValueError(f"--carry: {pathlib.Path(carry) / 'walk.json'} records another walk "
+                         "(other configurations, steps, order or scale); expected a folder "
+                         "of this walk")
+    theirs, plan, tables, _ = walk_tables(carry)
+    return {label: tables[label] for label, (n, want) in flown(theirs, plan, tables).items()
+            if n == want}
+
+
+def _carry_in(out: pathlib.Path, point, table, carry, log) -> bool:
+    """Write ``table`` as the point's carried table if the point is not started; whether
+    the point holds a carried table (then it is not flown)."""
+    from moth.io import atomic_write
+    from moth.study.paths import study_path
+
+    folder = study_path(out, *point.folder.split("/"), kind="folder", what="a walk's point")
+    path = study_path(out, *point.folder.split("/"), CARRIED, what="a point's carried table")
+    if table is not None and not folder.exists():
+        folder.mkdir(parents=True)
+        atomic_write(path, lambda tmp: table.to_csv(tmp, index=False))
+        log(f"moth walk: {point.label}: its {len(table)} flights carried in from {carry} "
+            f"({point.folder}/{CARRIED}): not flown here")
+        return True
+    if path.is_file():
+        log(f"moth walk: {point.label}: carried in as a table ({point.folder}/{CARRIED}): "
+            "not flown here")
+        return True
+    return False
 
 
 def _donors(reuse) -> list:

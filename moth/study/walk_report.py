@@ -91,13 +91,14 @@ def walk_tables(folder) -> tuple:
     """``(record, plan, {label: flight table}, read_table)`` of a walk folder.
 
     A walk being flown (it has a ``points`` folder) is read from its flight files
-    (``points/<label>/flights``) alone: a point without them has no flight yet, whatever a
-    ``flights.csv`` of an earlier report says. A committed walk (no ``points`` folder) is
+    (``points/<label>/flights``), or from a point's carried table
+    (``points/<label>/carried.csv``, :func:`moth.study.walk.run_walk` ``carry``): a point
+    with neither has no flight yet, whatever a ``flights.csv`` of an earlier report says. A committed walk (no ``points`` folder) is
     read from its ``flights.csv``, checked row by row against each point's design, as a
     study's; ``read_table`` says whether that file was read (it is then an input)."""
     import pandas as pd
 
-    from moth.study.walk import read_walk
+    from moth.study.walk import CARRIED, read_walk
 
     folder = pathlib.Path(folder)
     record = read_walk(folder)
@@ -115,8 +116,15 @@ def walk_tables(folder) -> tuple:
     # flights.csv an earlier report of it wrote)
     flying = study_path(folder, "points", kind="folder").is_dir()
     for p in plan.points:
+        carried = study_path(folder, *p.folder.split("/"), CARRIED, what="a point's carried table")
         if flights[p.label].is_dir():
+            if carried.is_file():
+                raise ValueError(f"{carried.parent}: point {p.label} holds flight files and a "
+                                 f"carried table ({CARRIED}); expected one of them")
             tables[p.label] = stats.flight_table(flights[p.label].parent, designs[p.label])
+            continue
+        if carried.is_file():  # carried in from another folder of this walk (run_walk carry)
+            tables[p.label] = stats.read_flights_csv(carried, designs[p.label])
             continue
         if flying:
             tables[p.label] = _no_flights()
