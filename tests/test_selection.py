@@ -5,6 +5,8 @@ all 2500 samples are integrated at the accurate setting (the brute-force
 reference of the paper's method) and compared with :func:`moth.controller.selection.select`.
 """
 
+import functools
+
 import numpy as np
 import pytest
 from flying import flown
@@ -102,14 +104,11 @@ def test_samples_that_diverge_accurately_are_never_chosen():
     assert sel.index == order[3] and sel.diverged == 3
 
 
-def test_far_tiers_take_only_far_turning_samples_and_keep_the_winner():
-    """The far tiers (160, 320 steps) change the cost alone: code-2019's reduced abdomen under
-    its ±1e6 box spins, hundreds of samples survive 80 steps, and the far tiers leave most of
-    them out of the accurate tier; the winner, its states and its loss are the same bits with
-    and without them. A sample that does not turn far goes from 80 steps straight to the
-    accurate tier: with FAR_TURN beyond every turn no far tier integrates anything."""
+@functools.lru_cache(maxsize=1)
+def _code_2019_fs_reduced():
+    """A state of code-2019's fs-reduced under its ±1e6 box, 2500 controls, the goal and every
+    sample's accurate loss (inf where it diverged): (params, y, u, goal, losses)."""
     from moth.configuration import configuration
-    from moth.controller import selection
 
     cfg = configuration("code-2019", treatment="fs", abdomen="reduced")
     p = cfg.model
@@ -117,6 +116,60 @@ def test_far_tiers_take_only_far_turning_samples_and_keep_the_winner():
     y, t = f.states[-1], f.times[-1]
     u = draw_controls(np.random.default_rng(11), 2500, cfg.control_box, p.wing_torque)
     g = goal_state(np.array([t + 0.02]))[0]
+    exact = rollout(y, u, 0.02, p, full=True)
+    la = loss(exact.end, g)
+    la[~exact.ok] = np.inf
+    return p, y, u, g, la
+
+
+def _without_skips(*args, **kw):
+    """:func:`select` with no tier skipped (SKIP_KEEP above 1)."""
+    from moth.controller import selection
+
+    saved = selection.SKIP_KEEP
+    try:
+        selection.SKIP_KEEP = 2.0
+        return select(*args, **kw)
+    finally:
+        selection.SKIP_KEEP = saved
+
+
+def test_a_tier_after_one_that_kept_nearly_all_is_skipped_and_the_winner_stays():
+    """code-2019's reduced abdomen: the 5-step tier keeps nearly every sample, so the 10-step
+    tier is skipped and the 20-step tier takes exactly the samples it would have taken; the
+    winner, its states and its loss are the same bits as with every tier, and the
+    all-accurate argmin. Where the first tier prunes (the paper's fa-regular), nothing is
+    skipped: the same counts."""
+    from moth.controller.selection import SKIP_KEEP
+
+    p, y, u, g, la = _code_2019_fs_reduced()
+    skip = select(y, u, g, p, 0.02, 0.25, W)
+    every = _without_skips(y, u, g, p, 0.02, 0.25, W)
+    assert every.tiers[1] >= SKIP_KEEP * every.tiers[0]  # the premise: tier 5 kept most
+    assert skip.tiers[1] == 0 and skip.tiers[2] == every.tiers[1], (skip.tiers, every.tiers)
+    mid = skip.tiers[1:5]  # never two tiers skipped in a row while candidates remain
+    assert not any(a == 0 and b == 0 and c > 0 for a, b, c in zip(mid, mid[1:], mid[2:] + (1,)))
+    assert (skip.index, skip.loss) == (every.index, every.loss) and skip.index == np.argmin(la)
+    np.testing.assert_array_equal(skip.end, every.end)
+    np.testing.assert_array_equal(skip.at, every.at)
+    mild = params("fa", "regular")
+    for j, (y, t) in enumerate(_states("fa", "regular", BOXES["paper-text"])):
+        u = draw_controls(np.random.default_rng([3, j]), 2500, BOXES["paper-text"], True)
+        g = goal_state(np.array([t + 0.02]))[0]
+        a, b = select(y, u, g, mild, 0.02, 0.25, W), _without_skips(y, u, g, mild, 0.02, 0.25, W)
+        assert a.tiers == b.tiers and a.tiers[1] < SKIP_KEEP * a.tiers[0]
+        assert a.index == b.index
+
+
+def test_far_tiers_take_only_far_turning_samples_and_keep_the_winner():
+    """The far tiers (160, 320 steps) change the cost alone: code-2019's reduced abdomen under
+    its ±1e6 box spins, hundreds of samples survive 80 steps, and the far tiers leave most of
+    them out of the accurate tier; the winner, its states and its loss are the same bits with
+    and without them. A sample that does not turn far goes from 80 steps straight to the
+    accurate tier: with FAR_TURN beyond every turn no far tier integrates anything."""
+    from moth.controller import selection
+
+    p, y, u, g, la = _code_2019_fs_reduced()
     far = select(y, u, g, p, 0.02, 0.25, W)
     near = select(y, u, g, p, 0.02, 0.25, W, tiers=ladder(5, 80, 0.02, p, far_steps=None))
     assert len(far.tiers) == 8 and len(near.tiers) == 6
@@ -124,9 +177,6 @@ def test_far_tiers_take_only_far_turning_samples_and_keep_the_winner():
     assert (far.index, far.loss) == (near.index, near.loss)
     np.testing.assert_array_equal(far.end, near.end)
     np.testing.assert_array_equal(far.at, near.at)
-    exact = rollout(y, u, 0.02, p, full=True)
-    la = loss(exact.end, g)
-    la[~exact.ok] = np.inf
     assert far.index == int(np.argmin(la))
     saved = selection.FAR_TURN, selection.FAR_BATCH
     try:

@@ -112,8 +112,8 @@ def _rows(src, batch, width):
 
 
 @compiled
-def branch_and_bound(y, ub, c, horizon, steps, factors, always, far_turn, far_batch, jac_cap, tol,
-                     t_rec, at_slot, max_steps, goal, w, gam, a, C, m, e, threads):
+def branch_and_bound(y, ub, c, horizon, steps, factors, always, far_turn, far_batch, skip_keep,
+                     jac_cap, tol, t_rec, at_slot, max_steps, goal, w, gam, a, C, m, e, threads):
     """The certified best of the samples ``ub`` from state ``y`` (one re-plan).
 
     Parameters
@@ -138,6 +138,10 @@ def branch_and_bound(y, ub, c, horizon, steps, factors, always, far_turn, far_ba
     far_turn : float
         [rad].
     far_batch : int
+    skip_keep : float
+        A tier k in [1, always − 1) is skipped (its candidates go on to tier k + 1) when the
+        tier before it was integrated just before and at least this fraction of its batch
+        are candidates for tier k; never two tiers in a row. Above 1: no tier is skipped.
     jac_cap : int
         A cheap tier re-evaluates the Jacobian every min(jac_cap, steps) steps.
     tol : float
@@ -187,6 +191,8 @@ def branch_and_bound(y, ub, c, horizon, steps, factors, always, far_turn, far_ba
     pick = np.empty(n, dtype=np.int64)
     diverged = 0
     best = np.inf
+    prev_k = -2  # the cheap tier integrated last, and its batch size (for the skip rule)
+    prev_size = 0
     while True:
         threshold = best
         for i in range(n):
@@ -211,6 +217,11 @@ def branch_and_bound(y, ub, c, horizon, steps, factors, always, far_turn, far_ba
                 if lo[i] <= threshold and tier[i] == k:
                     pick[size] = i
                     size += 1
+        if 1 <= k < always - 1 and k == prev_k + 1 and size >= skip_keep * prev_size:
+            for i in range(size):  # the tier before kept nearly all: skip this one
+                tier[pick[i]] = k + 1
+            prev_k = -2  # the next tier is integrated, whatever it keeps
+            continue
         if always <= k < last:  # a far tier: the far-turning samples, or a whole large batch
             keep = 0
             for i in range(size):
@@ -238,6 +249,8 @@ def branch_and_bound(y, ub, c, horizon, steps, factors, always, far_turn, far_ba
                 for q in range(8):
                     end[i, q] = out[i, 0, q] if ok[i] else np.nan
             _scatter_bounds(end, err, goal, w, factors[k], batch, lo, hi, spin)
+            prev_k = k
+            prev_size = size
         else:
             cost = np.empty(size)
             for i in range(size):

@@ -97,6 +97,9 @@ FAR_TURN = 10.0
 #: are wide rather than the samples costly (the reduced abdomen under the ±1e6 box, with the
 #: 2019 geometry: 420–550 candidates past 80 steps, most of them turning less than 10 rad).
 FAR_BATCH = 32
+#: A mid tier is skipped when at least this fraction of the tier before it are still
+#: candidates (never two in a row; never the last tier before the far tiers).
+SKIP_KEEP = 0.5
 
 
 def ladder(screen_steps: int | None = SCREEN_STEPS, mid_steps: int | None = MID_STEPS,
@@ -262,7 +265,7 @@ def select(y, u, goal, params: Params, horizon: float, execute: float, w, *,
     gam, a, C, m, e = ROS34PW2
     index, end, at, best, counts, diverged = branch_and_bound(
         np.ascontiguousarray(y, dtype=np.float64), body_controls(u), constants(params),
-        float(horizon), steps, factors, always, FAR_TURN, FAR_BATCH, _JAC_EVERY, float(tol),
+        float(horizon), steps, factors, always, FAR_TURN, FAR_BATCH, SKIP_KEEP, _JAC_EVERY, float(tol),
         np.array([f * horizon for f in marks]), marks.index(float(execute)), MAX_STEPS,
         np.ascontiguousarray(goal, dtype=np.float64), np.ascontiguousarray(w, dtype=np.float64),
         gam, a, C, m, e, nb.get_num_threads())
