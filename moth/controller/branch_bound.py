@@ -17,6 +17,13 @@ between would say: they are skipped. The winner, its states and its loss are tho
 of the full ladder; only the counts of the skipped tiers change
 (``Selection.tiers``; the accurate count ``Selection.refined`` is unchanged).
 
+**A mid tier after one that kept most of its batch is skipped.** When the tier just
+before tier k (a mid tier, neither the first nor the last before the far tiers) was
+integrated and at least ``skip_keep`` of its batch are candidates for tier k, those
+candidates go on to tier k + 1 without tier k; never two tiers in a row. In stiff regimes
+the first tiers keep nearly every sample, and a tier that keeps more than half costs
+more than the next tier saves by it.
+
 **The far tiers take far-turning samples, or large batches.** The tiers from index
 ``always`` on (past ``mid_steps``) integrate the candidates whose fastest turn rate at
 their last cheap tier, times the horizon, exceeds ``far_turn``, or every candidate when
@@ -28,7 +35,7 @@ there): the safety factors were never measured on such a sample, and under an ex
 the winner is the lowest accurate loss, and the loop stops only when every sample not
 integrated accurately has a lower bound above it; a cheap tier can only narrow a sample's
 interval, so skipping one changes how many samples are integrated accurately, never the
-winner or its bits.
+winner or its bits. The same holds for a skipped mid tier.
 """
 
 from __future__ import annotations

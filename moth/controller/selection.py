@@ -13,7 +13,9 @@ Each sample is integrated at increasing accuracy, by tiers:
 - all samples at the screening setting (``screen_steps`` = 5 fixed steps
   per horizon, one Jacobian per min(10, steps) steps);
 - the survivors at twice as many steps, and so on up to ``mid_steps`` = 80
-  (:func:`ladder`: 5, 10, 20, 40, 80);
+  (:func:`ladder`: 5, 10, 20, 40, 80), skipping a tier when the tier before it kept at
+  least :data:`SKIP_KEEP` = ½ of its batch (never two in a row; stiff regimes, where the
+  first tiers prune almost nothing);
 - past ``mid_steps``, the *far tiers* (160 and 320 steps, up to :data:`FAR_STEPS`),
   for the survivors that turn far in the horizon (more than :data:`FAR_TURN` = 10 rad
   at their last tier), or for all of them when more than :data:`FAR_BATCH` = 32 reach
@@ -78,7 +80,7 @@ from moth.engine.integrate import ACCURATE_TOL, MAX_STEPS, body_controls, consta
 from moth.engine.rosenbrock import ROS34PW2
 from moth.model import Params
 
-__all__ = ["FAR_BATCH", "FAR_STEPS", "FAR_TURN", "Selection", "ladder", "loss_bounds", "select",
+__all__ = ["FAR_BATCH", "FAR_STEPS", "FAR_TURN", "SKIP_KEEP", "Selection", "ladder", "loss_bounds", "select",
            "tiers_for"]
 
 _JAC_EVERY = JAC_EVERY
@@ -97,8 +99,11 @@ FAR_TURN = 10.0
 #: are wide rather than the samples costly (the reduced abdomen under the ±1e6 box, with the
 #: 2019 geometry: 420–550 candidates past 80 steps, most of them turning less than 10 rad).
 FAR_BATCH = 32
-#: A mid tier is skipped when at least this fraction of the tier before it are still
-#: candidates (never two in a row; never the last tier before the far tiers).
+#: A mid tier (not the first, not the last before the far tiers) is skipped when the tier
+#: just before it was integrated and at least this fraction of its batch are candidates for
+#: it; never two in a row. Skipping a tier of s steps saves s a sample and costs the next
+#: tier (2s) the samples it would have removed: it pays when the tier would keep more than
+#: half, and the tier before stands in for it (docs/decisions.md §D13, "the skipped tier").
 SKIP_KEEP = 0.5
 
 
