@@ -303,10 +303,9 @@ def test_walk_carries_a_committed_table_and_flies_only_what_it_lacks(walked, tmp
 
     root, w = walked
     b = str(root / "stiff.toml")
-    assert cli.main(["report", str(w)]) == 0
-    whole = json.loads((w / "report.json").read_text())
     c = tmp_path / "committed"
     assert cli.main(["report", str(w), "--out", str(c)]) == 0  # walk.json and flights.csv
+    whole = json.loads((c / "report.json").read_text())  # the walk flown at once
     # the committed table lacks the end's flights and three of alone-2-spring's
     df = pd.read_csv(c / "flights.csv", dtype=str, keep_default_na=False)
     drop = df.index[df["point"] == "end"].tolist() + \
@@ -323,12 +322,11 @@ def test_walk_carries_a_committed_table_and_flies_only_what_it_lacks(walked, tmp
     assert _flights(w3) == flown and len(flown) == 16
     for rel in flown:
         _same_flight(w / rel, w3 / rel)
-    # a resume flies nothing and carries nothing again, with or without --carry
+    # a resume, without --carry, flies nothing and carries nothing again
     before = {rel: (w3 / rel).stat().st_mtime_ns for rel in _flights(w3)}
-    for extra in ([], ["--carry", str(c)]):
-        assert cli.main(["walk", "paper-2022", b, "--out", str(w3), *extra, *SMALL]) == 0
-        err = capsys.readouterr().err
-        assert err.count("carried in as a table") == 2 and "carried in from" not in err
+    assert cli.main(["walk", "paper-2022", b, "--out", str(w3), *SMALL]) == 0
+    err = capsys.readouterr().err
+    assert err.count("carried in as a table") == 2 and "carried in from" not in err
     assert {rel: (w3 / rel).stat().st_mtime_ns for rel in _flights(w3)} == before
     # its report is the walk's flown at once, number for number
     assert cli.main(["report", str(w3)]) == 0

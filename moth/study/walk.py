@@ -48,14 +48,13 @@ import pathlib
 import re
 
 from moth.configuration import Configuration, configuration
+from moth.study.walk_tables import CARRIED
 
-__all__ = ["CARRIED", "FORMAT", "STEPS", "Point", "Step", "WalkPlan", "plan_walk", "read_walk", "run_walk",
-           "steps"]
+__all__ = ["FORMAT", "STEPS", "Point", "Step", "WalkPlan", "plan_walk", "read_walk",
+           "record_plan", "run_walk", "steps"]
 
 #: The format of ``walk.json``.
 FORMAT = "moth-walk/1"
-#: A point's flights carried in as a table from another walk (``run_walk(carry=...)``).
-CARRIED = "carried.csv"
 
 #: The named steps, in the default order of the cumulative path: (name, field prefixes).
 #: A field matches a step when its dotted name equals a prefix or starts with a prefix that
@@ -352,18 +351,21 @@ def _same_walk(mine: dict, theirs: dict) -> bool:
 
 def _carried(carry, record: dict) -> dict:
     """``{label: flight table}`` of the points the walk folder ``carry`` holds whole, read
-    and checked (:func:`moth.study.walk_report.walk_tables`); refused if ``carry`` is
+    and checked (:func:`moth.study.walk_tables.point_tables`); refused if ``carry`` is
     another walk than ``record``'s."""
     if carry is None:
         return {}
-    from moth.study.walk_report import flown, walk_tables
+    from moth.study.walk_tables import flight_counts, point_designs, point_tables
 
     if not _same_walk(record, read_walk(carry, check=False)):
         raise ValueError(f"--carry: {pathlib.Path(carry) / 'walk.json'} records another walk "
                          "(other configurations, steps, order or scale); expected a folder "
                          "of this walk")
-    theirs, plan, tables, _ = walk_tables(carry)
-    return {label: tables[label] for label, (n, want) in flown(theirs, plan, tables).items()
+    theirs = read_walk(carry)
+    plan = record_plan(theirs)
+    designs = point_designs(theirs, plan)
+    tables, _ = point_tables(carry, plan, designs)
+    return {label: tables[label] for label, (n, want) in flight_counts(designs, tables).items()
             if n == want}
 
 
@@ -492,3 +494,16 @@ def read_walk(folder, check: bool = True) -> dict:
     except (KeyError, TypeError, AttributeError) as exc:
         raise ValueError(f"{path}: a field is missing or of the wrong type ({exc!r})") from None
     return d
+
+
+def record_plan(record: dict) -> WalkPlan:
+    """The plan a walk record (``walk.json``, :func:`read_walk`) describes, checked: its
+    configurations and steps must make the points it lists."""
+    from moth.configuration import from_dict
+
+    plan = plan_walk(from_dict(record["a"], "walk.json: a"), from_dict(record["b"], "walk.json: b"),
+                     [s["name"] for s in record["steps"]])
+    if [p.label for p in plan.points] != [p["label"] for p in record["points"]]:
+        raise ValueError("walk.json: its points are not the walk of its configurations (edited "
+                         "by hand?); expected " + ", ".join(p.label for p in plan.points))
+    return plan

@@ -32,14 +32,13 @@ from __future__ import annotations
 import json
 import math
 import pathlib
-import tempfile
 
 import numpy as np
 
 from moth import markdown
 from moth.study import claims as paper_claims
-from moth.study import stats
 from moth.study.records import portable_command
+from moth.study.walk_tables import flight_counts, point_designs, point_tables
 
 __all__ = ["STATISTICS", "WALK_FILES", "flown", "is_walk", "point_statistics", "turns",
            "walk_tables", "write_walk_report"]
@@ -66,109 +65,23 @@ def is_walk(folder) -> bool:
     return (pathlib.Path(folder) / "walk.json").is_file()
 
 
-def _plan(record: dict):
-    from moth.configuration import from_dict
-    from moth.study.walk import plan_walk
-
-    plan = plan_walk(from_dict(record["a"], "walk.json: a"), from_dict(record["b"], "walk.json: b"),
-                     [s["name"] for s in record["steps"]])
-    if [p.label for p in plan.points] != [p["label"] for p in record["points"]]:
-        raise ValueError("walk.json: its points are not the walk of its configurations (edited "
-                         "by hand?); expected " + ", ".join(p.label for p in plan.points))
-    return plan
-
-
-def _designs(record, plan) -> dict:
-    from moth.study.design import paper_design
-
-    sc = record["scale"]
-    return {p.label: paper_design(p.config, runs=int(sc["runs"]), duration=float(sc["duration"]),
-                                  seed=int(sc["seed"]), samples=int(sc["samples"]))
-            for p in plan.points}
-
-
 def walk_tables(folder) -> tuple:
-    """``(record, plan, {label: flight table}, read_table)`` of a walk folder.
+    """``(record, plan, {label: flight table}, read_table)`` of a walk folder: its
+    ``walk.json`` (:func:`moth.study.walk.read_walk`), the plan it records
+    (:func:`moth.study.walk.record_plan`) and every point's flights
+    (:func:`moth.study.walk_tables.point_tables`, which says where each is read from)."""
+    from moth.study.walk import read_walk, record_plan
 
-    A walk being flown (it has a ``points`` folder) is read from its flight files
-    (``points/<label>/flights``), or from a point's carried table
-    (``points/<label>/carried.csv``, :func:`moth.study.walk.run_walk` ``carry``): a point
-    with neither has no flight yet, whatever a ``flights.csv`` of an earlier report says. A committed walk (no ``points`` folder) is
-    read from its ``flights.csv``, checked row by row against each point's design, as a
-    study's; ``read_table`` says whether that file was read (it is then an input)."""
-    import pandas as pd
-
-    from moth.study.walk import CARRIED, read_walk
-
-    folder = pathlib.Path(folder)
     record = read_walk(folder)
-    plan = _plan(record)
-    designs = _designs(record, plan)
-    tables = {}
-    combined, csv = folder / "flights.csv", None
-    from moth.study.paths import study_path
-
-    flights = {p.label: study_path(study_path(folder, *p.folder.split("/"), kind="folder",
-                                              what="a walk's point"), "flights", kind="folder")
-               for p in plan.points}
-    # a walk being flown (it has its points' folders), not a committed one: its flight files
-    # are its flights, and a point without them is not started (never read from a
-    # flights.csv an earlier report of it wrote)
-    flying = study_path(folder, "points", kind="folder").is_dir()
-    for p in plan.points:
-        carried = study_path(folder, *p.folder.split("/"), CARRIED, what="a point's carried table")
-        if flights[p.label].is_dir():
-            if carried.is_file():
-                raise ValueError(f"{carried.parent}: point {p.label} holds flight files and a "
-                                 f"carried table ({CARRIED}); expected one of them")
-            tables[p.label] = stats.flight_table(flights[p.label].parent, designs[p.label])
-            continue
-        if carried.is_file():  # carried in from another folder of this walk (run_walk carry)
-            tables[p.label] = stats.read_flights_csv(carried, designs[p.label])
-            continue
-        if flying:
-            tables[p.label] = _no_flights()
-            continue
-        if csv is None:
-            combined = study_path(folder, "flights.csv", what="the walk's flight table")
-            if not combined.is_file():
-                raise FileNotFoundError(f"{flights[p.label]} does not exist and there is no "
-                                        f"{combined}: no flights for point {p.label}")
-            csv = pd.read_csv(combined, dtype={"seed": str, "cell": str, "point": str})
-            if "point" not in csv.columns:
-                raise ValueError(f"{combined}: no column 'point'; expected a walk's flights.csv")
-        rows = csv[csv["point"] == p.label].drop(columns=["point"])
-        if rows.empty:  # a walk in progress, reported before this point was flown
-            tables[p.label] = _no_flights()
-            continue
-        with tempfile.TemporaryDirectory() as tmp:
-            path = pathlib.Path(tmp) / "flights.csv"
-            rows.to_csv(path, index=False)
-            try:
-                tables[p.label] = stats.read_flights_csv(path, designs[p.label])
-            except ValueError as exc:
-                raise ValueError(f"{combined} (point {p.label}): "
-                                 f"{str(exc).removeprefix(str(path) + ': ')}") from None
-    return record, plan, tables, csv is not None
-
-
-def _no_flights():
-    import pandas as pd
-
-    return pd.DataFrame([], columns=stats.columns())
-
-
-def expected_flights(design) -> int:
-    """How many flights a point's design holds (cells × runs)."""
-    return len(design.cells) * design.runs
+    plan = record_plan(record)
+    tables, read_table = point_tables(folder, plan, point_designs(record, plan))
+    return record, plan, tables, read_table
 
 
 def flown(record, plan, tables) -> dict:
     """Per point label: ``(flights there, flights of its design)``; a point is flown, and
     analysed, when the two are equal."""
-    designs = _designs(record, plan)
-    return {p.label: (len(tables[p.label]), expected_flights(designs[p.label]))
-            for p in plan.points}
+    return flight_counts(point_designs(record, plan), tables)
 
 
 def _complete(df):
