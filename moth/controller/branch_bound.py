@@ -22,7 +22,8 @@ before tier k (a mid tier, neither the first nor the last before the far tiers) 
 integrated and at least ``skip_keep`` of its batch are candidates for tier k, those
 candidates go on to tier k + 1 without tier k; never two tiers in a row. In stiff regimes
 the first tiers keep nearly every sample, and a tier that keeps more than half costs
-more than the next tier saves by it.
+more than the next tier saves by it (``skip_keep`` is set well above half, since the
+tier before overstates the survival where it falls steeply).
 
 **The far tiers take far-turning samples, or large batches.** The tiers from index
 ``always`` on (past ``mid_steps``) integrate the candidates whose fastest turn rate at

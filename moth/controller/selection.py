@@ -14,8 +14,8 @@ Each sample is integrated at increasing accuracy, by tiers:
   per horizon, one Jacobian per min(10, steps) steps);
 - the survivors at twice as many steps, and so on up to ``mid_steps`` = 80
   (:func:`ladder`: 5, 10, 20, 40, 80), skipping a tier when the tier before it kept at
-  least :data:`SKIP_KEEP` = ½ of its batch (never two in a row; stiff regimes, where the
-  first tiers prune almost nothing);
+  least :data:`SKIP_KEEP` = 90 % of its batch (never two in a row; stiff regimes, where
+  the first tiers prune almost nothing);
 - past ``mid_steps``, the *far tiers* (160 and 320 steps, up to :data:`FAR_STEPS`),
   for the survivors that turn far in the horizon (more than :data:`FAR_TURN` = 10 rad
   at their last tier), or for all of them when more than :data:`FAR_BATCH` = 32 reach
@@ -103,8 +103,10 @@ FAR_BATCH = 32
 #: just before it was integrated and at least this fraction of its batch are candidates for
 #: it; never two in a row. Skipping a tier of s steps saves s a sample and costs the next
 #: tier (2s) the samples it would have removed: it pays when the tier would keep more than
-#: half, and the tier before stands in for it (docs/decisions.md §D13, "the skipped tier").
-SKIP_KEEP = 0.5
+#: half. The tier before stands in for it, and overstates it where survival falls steeply
+#: (a tier keeping 47 % before one keeping 9 %), so the threshold is set well above half
+#: (docs/decisions.md §D13, "the skipped tier").
+SKIP_KEEP = 0.9
 
 
 def ladder(screen_steps: int | None = SCREEN_STEPS, mid_steps: int | None = MID_STEPS,
