@@ -8,8 +8,8 @@ alone, and along the cumulative path A → B, every point with the same seeds, s
 endpoints are the studies of A and of B flown directly, flight for flight. Writes
 OUT/walk.json and one study folder per point (OUT/points/<label>/); running the same
 command again resumes; --carry DIR starts from a committed walk's table, flying only
-the points it does not hold whole. `moth report OUT` then gives every claim's verdict per step and a
-figure of each claim's statistic along the walk (moth.study.walk_report).
+the points it does not hold whole. `moth report OUT` then gives every claim's verdict per
+step and a figure of each claim's statistic along the walk (moth.study.walk_report).
 --list prints the steps and the points without flying.
 """
 

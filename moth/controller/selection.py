@@ -80,8 +80,8 @@ from moth.engine.integrate import ACCURATE_TOL, MAX_STEPS, body_controls, consta
 from moth.engine.rosenbrock import ROS34PW2
 from moth.model import Params
 
-__all__ = ["FAR_BATCH", "FAR_STEPS", "FAR_TURN", "SKIP_KEEP", "Selection", "ladder", "loss_bounds", "select",
-           "tiers_for"]
+__all__ = ["FAR_BATCH", "FAR_STEPS", "FAR_TURN", "SKIP_KEEP", "Selection", "ladder", "loss_bounds",
+           "select", "tiers_for"]
 
 _JAC_EVERY = JAC_EVERY
 
@@ -272,8 +272,8 @@ def select(y, u, goal, params: Params, horizon: float, execute: float, w, *,
     gam, a, C, m, e = ROS34PW2
     index, end, at, best, counts, diverged = branch_and_bound(
         np.ascontiguousarray(y, dtype=np.float64), body_controls(u), constants(params),
-        float(horizon), steps, factors, always, FAR_TURN, FAR_BATCH, SKIP_KEEP, _JAC_EVERY, float(tol),
-        np.array([f * horizon for f in marks]), marks.index(float(execute)), MAX_STEPS,
+        float(horizon), steps, factors, always, FAR_TURN, FAR_BATCH, SKIP_KEEP, _JAC_EVERY,
+        float(tol), np.array([f * horizon for f in marks]), marks.index(float(execute)), MAX_STEPS,
         np.ascontiguousarray(goal, dtype=np.float64), np.ascontiguousarray(w, dtype=np.float64),
         gam, a, C, m, e, nb.get_num_threads())
     if index < 0:

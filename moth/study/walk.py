@@ -357,11 +357,11 @@ def _carried(carry, record: dict) -> dict:
         return {}
     from moth.study.walk_tables import flight_counts, point_designs, point_tables
 
-    if not _same_walk(record, read_walk(carry, check=False)):
+    theirs = read_walk(carry)
+    if not _same_walk(record, theirs):
         raise ValueError(f"--carry: {pathlib.Path(carry) / 'walk.json'} records another walk "
                          "(other configurations, steps, order or scale); expected a folder "
                          "of this walk")
-    theirs = read_walk(carry)
     plan = record_plan(theirs)
     designs = point_designs(theirs, plan)
     tables, _ = point_tables(carry, plan, designs)
