@@ -12,7 +12,7 @@ from moth import cli
 from moth.configuration import configuration
 from moth.flight import load_flight
 from moth.study.walk import GROUP_FIELDS, STEPS, plan_walk, read_walk, steps
-from moth.study.walk_report import _ratio_ci, _wilson, point_statistics
+from moth.study.walk_report import STATISTICS, _draw, _ratio_ci, _wilson, point_statistics
 
 SMALL = ["--runs", "1", "--duration", "0.04", "--samples", "40", "--workers", "1",
          "--no-progress"]
@@ -249,6 +249,25 @@ def test_point_statistics_on_a_table():
     assert st["te_ratio_usr_far"][0] == pytest.approx(4.0)
     assert st["cot_ratio_fa"][0] == pytest.approx(3.0)
     assert st["spin_share"][0] == 0.5
+
+
+def test_the_path_line_breaks_at_a_point_not_flown_and_never_bridges_it():
+    plan = plan_walk("paper-2022", "code-2019")
+    missing = {"path-5-initial-velocities", "path-6-spring"}
+    res = {p.label: {"statistics": {key: (0.6, 0.5, 0.7) for key in STATISTICS}}
+           for p in plan.points if p.label not in missing}
+    fig = _draw(plan, res)
+    path = list(plan.path)
+    assert len(fig.axes) == 2 * len(STATISTICS)
+    for row in fig.axes[1::2]:  # the path's column
+        lines = [ln for ln in row.get_lines() if len(ln.get_xdata()) == len(path)]
+        assert len(lines) == 1
+        y = np.asarray(lines[0].get_ydata(), float)
+        gap = [path.index(lab) for lab in missing]
+        assert np.isnan(y[gap]).all()  # matplotlib draws no segment through a NaN
+        assert np.isfinite(np.delete(y, gap)).all()
+        labels = [t.get_text() for t in row.get_xticklabels()]
+        assert all("not yet flown" in labels[i] for i in gap)
 
 
 def test_walk_in_progress_is_reported_by_its_flown_points(walked, tmp_path, capsys):

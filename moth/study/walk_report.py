@@ -189,10 +189,17 @@ def _ci(t) -> str:
 
 
 def _figure(plan, res, path) -> pathlib.Path:
+    """Draw :func:`_draw` and save it as ``path``."""
+    from moth.figstyle import save_figure
+
+    return save_figure(_draw(plan, res), path, dpi=100)
+
+
+def _draw(plan, res):
     """Each statistic (rows) at each step alone and along the cumulative path (columns)."""
     from matplotlib.figure import Figure
 
-    from moth.figstyle import plain_ticks, save_figure
+    from moth.figstyle import plain_ticks
 
     columns = ((["start", *plan.alone], f"each step alone from {plan.a.name}",
                 {"start": plan.a.name, **{lab: f"{s.name} alone" for lab, s in
@@ -220,8 +227,8 @@ def _figure(plan, res, path) -> pathlib.Path:
                         fontsize=8, wrap=True)
             ax.errorbar(x[ok], est[ok], yerr=[est[ok] - lo[ok], hi[ok] - est[ok]], fmt="o",
                         color="C0", capsize=3, label="estimate, 95 % CI")
-            if c == 1:
-                ax.plot(x[ok], est[ok], color="C0", lw=0.8, alpha=0.5)
+            if c == 1:  # the path's line breaks at a point not flown, never bridges it
+                ax.plot(x, est, color="C0", lw=0.8, alpha=0.5)
             ref, ref_label = refs[key]
             ax.axhline(ref, color="0.4", lw=0.8, ls="--", label=ref_label)
             if log and ok.any() and (lo[ok] > 0).all():
@@ -241,7 +248,7 @@ def _figure(plan, res, path) -> pathlib.Path:
                 ax.set_title(title, fontsize=10)
     fig.suptitle(f"Walk {plan.a.name} → {plan.b.name}: what each claim turns on, per step "
                  "(all dimensionless)", fontsize=11)
-    return save_figure(fig, path, dpi=100)
+    return fig
 
 
 def turns(plan, res) -> dict:
